@@ -1,0 +1,252 @@
+"""The sensing model: information rates, exact segment integrals, pass capacities and radii.
+
+All integrals here are of the dimensionless rate f(r) (k^4/r^4 or ln(1 + k^4/r^4)) along a path,
+in metres; a vehicle collects `gain * integral` nats, with gain = w / V.
+
+A segment seen from a target is described by the miss distance d >= 0 of its supporting line
+and the signed along-track coordinates s0 < s1 of its ends (s = 0 at the closest point of
+the line). The formulas are arranged so that nothing cancels catastrophically: the segment is
+split at s = 0 into one-sided pieces 0 <= a < b, on which every term is positive.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .mission import Sensor
+
+__all__ = [
+    "rate",
+    "segment_integrals",
+    "pass_capacity",
+    "pass_radius",
+    "pass_through_capacity",
+    "approach_radius",
+]
+
+# Far field: where k^4/r^4 < _FAR_FIELD everywhere on a piece, ln(1+x) is integrated by
+# Gauss-Legendre quadrature in an angular variable (the closed form would cancel there).
+_FAR_FIELD = 1.6e-3
+_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(16)
+
+
+def rate(sensor: Sensor | str, k: np.ndarray | float, r: np.ndarray | float) -> np.ndarray:
+    """The dimensionless information rate f(r) (multiply by w for nats per second)."""
+    x = (np.asarray(k, dtype=float) / np.asarray(r, dtype=float)) ** 4
+    return np.log1p(x) if Sensor(sensor) is Sensor.SHANNON else x
+
+
+def _atan_over(x: np.ndarray) -> np.ndarray:
+    """atan(x) / x, accurate near 0."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(np.abs(x) < 1e-8, 1.0 - x * x / 3.0, np.arctan(x) / x)
+
+
+def _t_minus_sin_over_t3(t: np.ndarray) -> np.ndarray:
+    """(t - sin t) / t^3, by its series where the direct form would cancel."""
+    t2 = t * t
+    series = 1 / 6 - t2 * (1 / 120 - t2 * (1 / 5040 - t2 * (1 / 362880 - t2 / 39916800)))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        direct = (t - np.sin(t)) / (t2 * t)
+    return np.where(t < 0.05, series, direct)
+
+
+def _one_sided_low_snr(d: np.ndarray, a: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """Integral of 1/(d^2+s^2)^2 over 0 <= a <= s <= b = a + length, without cancellation.
+
+    With psi the angle between the line and the direction to the target, the integral is
+    (1/(2 d^3)) [(dphi - sin dphi) + 2 sin^2((psi_a + psi_b)/2) sin dphi], dphi = psi_a - psi_b;
+    both brackets are written so that d^3 divides out exactly (it stays finite as d -> 0).
+    """
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        b = a + length
+        rho_a = np.hypot(d, a)
+        rho_b = np.hypot(d, b)
+        denom = d * d + a * b
+        x = d * length / denom
+        dphi = np.arctan(x)
+        dphi_over_d = _atan_over(x) * length / denom
+        first = dphi_over_d**3 * _t_minus_sin_over_t3(dphi)
+        rho_ab = rho_a * rho_b
+        second = ((d * d + a * a + b * b) / (rho_ab + a * b) + 1.0) * length / (rho_ab * rho_ab)
+        result = 0.5 * (first + second)
+    through = (a == 0) & (d == 0) & (length > 0)
+    return np.where(length == 0, 0.0, np.where(through, np.inf, result))
+
+
+def _inverse_angle(d: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """v = atan2(d, s) / d for s >= 0 (tends to 1/s as d -> 0)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        positive = _atan_over(d / np.where(s > 0, s, 1.0)) / np.where(s > 0, s, 1.0)
+        at_zero = (np.pi / 2) / d
+    return np.where(s > 0, positive, at_zero)
+
+
+def _one_sided_shannon_far(k: np.ndarray, d: np.ndarray, a: np.ndarray,
+                           length: np.ndarray) -> np.ndarray:
+    """Integral of ln(1 + k^4/(d^2+s^2)^2) over 0 <= a <= s <= a + length in the far field.
+
+    Substituting v = atan2(d, s)/d gives ds = -dv / sigma^2 with sigma = sin(d v)/d = 1/r, so
+    the integral is that of k^4 sigma^2 * log1p(x)/x, x = (k sigma)^4 <= _FAR_FIELD: a smooth,
+    nearly polynomial integrand on which 16-point Gauss-Legendre is exact to rounding.
+    """
+    v_lo = _inverse_angle(d, a + length)[..., None]
+    v_hi = _inverse_angle(d, a)[..., None]
+    half = 0.5 * (v_hi - v_lo)
+    v = v_lo + half * (_GAUSS_NODES + 1.0)
+    dv = d[..., None] * v
+    sigma = np.where(dv > 1e-8, np.sin(dv) / np.where(dv > 0, d[..., None], 1.0), v)
+    x = (k[..., None] * sigma) ** 4
+    log_ratio = np.where(x < 1e-12, 1.0 - 0.5 * x, np.log1p(x) / np.where(x > 0, x, 1.0))
+    return (half * (_GAUSS_WEIGHTS * k[..., None] ** 4 * sigma**2 * log_ratio)).sum(axis=-1)
+
+
+def _shannon_antiderivative(k: np.ndarray, d: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """G(s) with G' = ln(1 + k^4/(d^2+s^2)^2), from the factorisation r^4 + k^4 = |r^2 + i k^2|^2.
+
+    G(s) = s ln(1 + k^4/r^4) + 4 Re[alpha atan(s/alpha)] - 4 d atan(s/d), alpha = sqrt(d^2 + i k^2).
+    """
+    alpha = np.sqrt(d * d + 1j * k * k)
+    r2 = d * d + s * s
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        log_term = np.where(r2 > 0, s * np.log1p(k**4 / (r2 * r2)), 0.0)
+    return log_term + 4.0 * (alpha * np.arctan(s / alpha)).real - 4.0 * d * np.arctan2(s, d)
+
+
+def _gauss_in_s(k: np.ndarray, d: np.ndarray, a: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """16-point Gauss-Legendre in s: for pieces short against their distance to the target,
+    where the integrand is smooth (its nearest complex singularity lies farther than the piece
+    is long) and both the closed form and the angular substitution would cancel."""
+    half = 0.5 * length[..., None]
+    s = a[..., None] + half * (_GAUSS_NODES + 1.0)
+    r2 = d[..., None] ** 2 + s * s
+    with np.errstate(divide="ignore", over="ignore"):
+        return (half * _GAUSS_WEIGHTS * np.log1p(k[..., None] ** 4 / (r2 * r2))).sum(axis=-1)
+
+
+def _one_sided_shannon_near(k: np.ndarray, d: np.ndarray, a: np.ndarray,
+                            length: np.ndarray) -> np.ndarray:
+    """Closed form on a near-field piece, unless G(b) - G(a) would lose more than six digits
+    to rounding (a piece much shorter than sqrt(d^2 + k^2)): then Gauss-Legendre in s."""
+    closed = _shannon_antiderivative(k, d, a + length) - _shannon_antiderivative(k, d, a)
+    scale = np.abs(np.sqrt(d * d + 1j * k * k)) + d + 1e-300
+    return np.where(closed < 1e-6 * scale, _gauss_in_s(k, d, a, length), closed)
+
+
+def _one_sided(sensor: Sensor, k: np.ndarray, d: np.ndarray, a: np.ndarray,
+               length: np.ndarray) -> np.ndarray:
+    """Integral of f over the piece 0 <= a <= s <= a + length of a line at miss distance d."""
+    if sensor is Sensor.LOW_SNR:
+        return k**4 * _one_sided_low_snr(d, a, length)
+    out = np.zeros(np.broadcast(k, d, a, length).shape)
+    k, d, a, length = np.broadcast_arrays(k, d, a, length)
+    nonempty = length > 0
+    rho_min = np.hypot(d, a)
+    with np.errstate(divide="ignore", over="ignore"):
+        far = nonempty & ((k / np.where(rho_min > 0, rho_min, 1e-300)) ** 4 < _FAR_FIELD)
+    short = far & (length < rho_min)
+    far &= ~short
+    near = nonempty & ~far & ~short
+    if short.any():
+        out[short] = _gauss_in_s(k[short], d[short], a[short], length[short])
+    if far.any():
+        out[far] = _one_sided_shannon_far(k[far], d[far], a[far], length[far])
+    if near.any():
+        out[near] = _one_sided_shannon_near(k[near], d[near], a[near], length[near])
+    return out
+
+
+def segment_integrals(sensor: Sensor | str, starts: np.ndarray, ends: np.ndarray,
+                      targets: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """Integral of f(r) along each straight segment about each target, shape (m, n).
+
+    starts, ends: (m, 2) segment end points; targets: (n, 2); k: (n,). Exact (closed form,
+    or Gauss-Legendre where the closed form would cancel) to about 1e-12 relative; a
+    low-snr segment through a target gives inf.
+    """
+    sensor = Sensor(sensor)
+    starts = np.asarray(starts, dtype=float).reshape(-1, 2)
+    ends = np.asarray(ends, dtype=float).reshape(-1, 2)
+    targets = np.asarray(targets, dtype=float).reshape(-1, 2)
+    k = np.broadcast_to(np.asarray(k, dtype=float), (targets.shape[0],))
+    delta = ends - starts
+    length = np.hypot(delta[:, 0], delta[:, 1])
+    safe = np.where(length > 0, length, 1.0)
+    ux, uy = delta[:, 0] / safe, delta[:, 1] / safe
+    rel_x = starts[:, 0, None] - targets[None, :, 0]
+    rel_y = starts[:, 1, None] - targets[None, :, 1]
+    s0 = rel_x * ux[:, None] + rel_y * uy[:, None]
+    # Each end's coordinate from its own offset (not s0 + length), so neither loses digits.
+    s1 = ((ends[:, 0, None] - targets[None, :, 0]) * ux[:, None]
+          + (ends[:, 1, None] - targets[None, :, 1]) * uy[:, None])
+    d = np.abs(rel_x * uy[:, None] - rel_y * ux[:, None])
+    kk = np.broadcast_to(k[None, :], d.shape)
+    # Split at the closest point: [s0, s1] = mirror of [max(0,-s1), -s0] plus [max(0,s0), s1].
+    # Piece lengths are taken from the segment length, not from differences of coordinates,
+    # so that a short segment far from the closest point keeps all its digits.
+    full = np.broadcast_to(length[:, None], d.shape)
+    behind_len = np.where(s1 <= 0, full, np.maximum(0.0, -s0))
+    ahead_len = np.where(s0 >= 0, full, np.maximum(0.0, s1))
+    total = _one_sided(sensor, kk, d, np.maximum(0.0, -s1), behind_len) + _one_sided(
+        sensor, kk, d, np.maximum(0.0, s0), ahead_len)
+    return np.where(length[:, None] > 0, total, 0.0)
+
+
+def pass_capacity(sensor: Sensor | str, k: np.ndarray | float,
+                  d: np.ndarray | float) -> np.ndarray:
+    """Integral of f along an infinite straight line at miss distance d.
+
+    low-snr: pi k^4 / (2 d^3); shannon: 4 pi (Re sqrt(d^2 + i k^2) - d), written without
+    cancellation as 2 pi k^4 / ((sqrt(d^4+k^4) + d^2) (Re sqrt(d^2 + i k^2) + d)).
+    """
+    k = np.asarray(k, dtype=float)
+    d = np.asarray(d, dtype=float)
+    with np.errstate(divide="ignore"):
+        if Sensor(sensor) is Sensor.LOW_SNR:
+            return np.pi * k**4 / (2.0 * d**3)
+        modulus = np.hypot(d * d, k * k)
+        re_alpha = np.sqrt(0.5 * (modulus + d * d))
+        return 2.0 * np.pi * k**4 / ((modulus + d * d) * (re_alpha + d))
+
+
+def pass_through_capacity(k: np.ndarray | float) -> np.ndarray:
+    """The most one straight pass can collect under shannon (d = 0): 2 pi sqrt(2) k."""
+    return 2.0 * np.pi * np.sqrt(2.0) * np.asarray(k, dtype=float)
+
+
+def pass_radius(sensor: Sensor | str, k: float, needed: float) -> float:
+    """Largest miss distance d at which an infinite straight pass collects `needed`
+    (an integral of f, i.e. required nats / gain). 0 when even d = 0 is not enough (shannon)."""
+    sensor = Sensor(sensor)
+    if sensor is Sensor.LOW_SNR:
+        return float((np.pi * k**4 / (2.0 * needed)) ** (1.0 / 3.0))
+    if needed >= float(pass_through_capacity(k)):
+        return 0.0
+    upper = max(k, float((np.pi * k**4 / (2.0 * needed)) ** (1.0 / 3.0)))
+    while float(pass_capacity(sensor, k, upper)) > needed:
+        upper *= 2.0
+    return float(brentq(lambda d: float(pass_capacity(sensor, k, d)) - needed, 0.0, upper,
+                        xtol=1e-14 * upper, rtol=1e-14))
+
+
+def approach_radius(sensor: Sensor | str, k: float, needed: float) -> float:
+    """Distance at which a vehicle flying straight at the target from afar has collected
+    `needed` (an integral of f): the radius where a free-end tour may stop. low-snr:
+    (k^4 / (3 needed))^(1/3). 0 when even reaching the target is not enough."""
+    sensor = Sensor(sensor)
+    if sensor is Sensor.LOW_SNR:
+        return float((k**4 / (3.0 * needed)) ** (1.0 / 3.0))
+    # Straight at the target: d = 0, from r out to a distance whose tail is below 1e-18 of it.
+    kk, zero = np.array([k]), np.array([0.0])
+
+    def collected(r: float) -> float:
+        far = np.array([1e6 * max(k, r)])
+        return float(_one_sided(Sensor.SHANNON, kk, zero, np.array([r]), far - r)[0])
+
+    if needed >= collected(0.0):
+        return 0.0
+    upper = max(k, float((k**4 / (3.0 * needed)) ** (1.0 / 3.0)))
+    while collected(upper) > needed:
+        upper *= 2.0
+    return float(brentq(lambda r: collected(r) - needed, 0.0, upper, xtol=1e-14 * upper))

@@ -1,0 +1,132 @@
+"""Output files (the spec's waypoints.csv, plan.json, plan.geojson, plan.png), written atomically:
+everything goes to a temporary folder beside the destination and is moved in only when all of it
+was written, so a failed or interrupted run leaves no partial output behind."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import math
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+
+from .tours import Plan
+
+__all__ = ["atomic_directory", "waypoints_csv", "plan_json", "plan_geojson", "write_plan"]
+
+
+@contextlib.contextmanager
+def atomic_directory(out_dir: str | Path) -> Iterator[Path]:
+    """Yield a temporary folder; on success its files replace those of out_dir, one rename
+    each; on any error (or Ctrl-C) it is removed and out_dir is left as it was."""
+    out_dir = Path(out_dir)
+    parent = out_dir.absolute().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=parent))
+    try:
+        yield staging
+        out_dir.mkdir(exist_ok=True)
+        for item in sorted(staging.iterdir()):
+            os.replace(item, out_dir / item.name)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def waypoints_csv(plan: Plan) -> str:
+    """vehicle,seq,x,y,t: each vehicle's polyline from its start at t = 0; t grows by
+    segment length / speed. Numbers are written in full (repr) so that verify re-reads them
+    exactly."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["vehicle", "seq", "x", "y", "t"])
+    speeds = {v.id: v.speed for v in plan.mission.vehicles}
+    for tour in plan.tours:
+        steps = np.hypot(*np.diff(tour.points, axis=0).T) if len(tour.points) > 1 else []
+        times = np.concatenate([[0.0], np.cumsum(steps)]) / speeds[tour.vehicle_id]
+        for seq, ((x, y), t) in enumerate(zip(tour.points, times, strict=True)):
+            writer.writerow([tour.vehicle_id, seq, repr(float(x)), repr(float(y)),
+                             repr(float(t))])
+    return buffer.getvalue()
+
+
+def _json_number(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+def plan_json(plan: Plan) -> dict:
+    """The spec's plan.json object."""
+    result = plan.verification
+    lengths = dict(zip(result.vehicle_ids, result.path_lengths, strict=True))
+    times = dict(zip(result.vehicle_ids, result.path_times, strict=True))
+    tours = {t.vehicle_id: t for t in plan.tours}
+    clusters = plan.clusters or tuple(-1 for _ in plan.mission.targets)
+    return {
+        "mission_time": result.mission_time,
+        "sensor": plan.mission.sensor.value,
+        "vehicles": [
+            {"id": v.id, "path_length": float(lengths[v.id]), "path_time": float(times[v.id]),
+             "targets": list(tours[v.id].target_ids) if v.id in tours else []}
+            for v in plan.mission.vehicles
+        ],
+        "targets": [
+            {"id": tid, "required": float(req), "collected": _json_number(col),
+             "satisfied": bool(sat), "cluster": int(cluster)}
+            for tid, req, col, sat, cluster in zip(result.target_ids, result.required,
+                                                   result.collected, result.satisfied, clusters,
+                                                   strict=True)
+        ],
+        "end_errors": list(result.end_errors),
+        "solver": plan.solver,
+    }
+
+
+def plan_geojson(plan: Plan) -> dict:
+    """Paths as LineStrings, targets as Points, visibility disks as Polygons, with ids."""
+    from .geometry import disk_polygons  # shapely stays in the geometry module
+
+    features = []
+    for tour in plan.tours:
+        coordinates = tour.points.tolist() if len(tour.points) > 1 else tour.points.tolist() * 2
+        features.append({"type": "Feature", "properties": {"kind": "path", "vehicle": tour.vehicle_id},
+                         "geometry": {"type": "LineString", "coordinates": coordinates}})
+    clusters = plan.clusters or tuple(-1 for _ in plan.mission.targets)
+    for target, cluster in zip(plan.mission.targets, clusters, strict=True):
+        features.append({"type": "Feature",
+                         "properties": {"kind": "target", "id": target.id, "k": target.k,
+                                        "required": target.info, "cluster": int(cluster)},
+                         "geometry": {"type": "Point", "coordinates": [target.x, target.y]}})
+    if plan.disk_radii is not None:
+        for target, ring in zip(plan.mission.targets,
+                                disk_polygons(plan.mission.positions, plan.disk_radii),
+                                strict=True):
+            if ring is not None:
+                features.append({"type": "Feature",
+                                 "properties": {"kind": "visibility_disk", "id": target.id},
+                                 "geometry": {"type": "Polygon", "coordinates": [ring]}})
+    return {"type": "FeatureCollection", "features": features}
+
+
+def write_plan(plan: Plan, out_dir: str | Path, *, picture: bool = True,
+               extra: dict[str, Callable[[Path], None]] | None = None) -> Path:
+    """Write the spec's files for a plan into out_dir, atomically. `extra` maps file names
+    to writers for further files (e.g. a comparison picture)."""
+    with atomic_directory(out_dir) as staging:
+        (staging / "waypoints.csv").write_text(waypoints_csv(plan), encoding="utf-8")
+        (staging / "plan.json").write_text(json.dumps(plan_json(plan), indent=2) + "\n",
+                                           encoding="utf-8")
+        (staging / "plan.geojson").write_text(json.dumps(plan_geojson(plan)) + "\n",
+                                              encoding="utf-8")
+        if picture:
+            from .plotting import save_plan_picture  # matplotlib only when a picture is made
+
+            save_plan_picture(plan, staging / "plan.png")
+        for name, writer in (extra or {}).items():
+            writer(staging / name)
+    return Path(out_dir)

@@ -15,7 +15,7 @@ from . import __version__
 from .errors import InfeasibleError, InputError, TourplanError
 from .mission import Sensor
 from .readers import read_mission, read_waypoints
-from .report import verification_table
+from .report import plan_summary, verification_table
 from .verify import verify
 
 __all__ = ["main", "EXIT_OK", "EXIT_INPUT", "EXIT_INFEASIBLE", "EXIT_UNSATISFIED"]
@@ -53,6 +53,28 @@ def _verify_command(args: argparse.Namespace) -> int:
     return EXIT_OK if result.ok else EXIT_UNSATISFIED
 
 
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
+def _plan_command(args: argparse.Namespace) -> int:
+    from .outputs import write_plan
+    from .planner import plan
+
+    mission = read_mission(args.targets, args.vehicles, args.sensor)
+    result = plan(mission, time_limit=args.time_limit, iterations=args.iterations,
+                  seed=args.seed, loiter_radius=args.loiter_radius, progress=not args.quiet)
+    write_plan(result, args.out, picture=not args.no_picture)
+    if not args.quiet:
+        print(plan_summary(result))
+        print(f"wrote {args.out}/waypoints.csv, plan.json, plan.geojson"
+              + ("" if args.no_picture else ", plan.png"))
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="tourplan", description="Time-optimal exploration tours for teams of "
                      "vehicles with range-based sensors.")
@@ -68,6 +90,22 @@ def build_parser() -> argparse.ArgumentParser:
     verify_parser.add_argument("--sensor", choices=[s.value for s in Sensor], default="low-snr")
     verify_parser.add_argument("--json", action="store_true", help="one JSON object on stdout")
     verify_parser.set_defaults(run=_verify_command)
+
+    plan_parser = commands.add_parser("plan", help="plan verified, time-optimal tours")
+    _mission_arguments(plan_parser)
+    plan_parser.add_argument("--out", required=True, help="output folder")
+    plan_parser.add_argument("--time-limit", type=_positive_float, default=10.0,
+                             help="routing search time in seconds (default 10)")
+    plan_parser.add_argument("--iterations", type=int, default=None,
+                             help="a fixed search budget instead of the clock: the same "
+                             "inputs and seed then give byte-identical outputs")
+    plan_parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    plan_parser.add_argument("--loiter-radius", type=_positive_float, default=None,
+                             help="loiter circle radius in metres for vehicles without a turn "
+                             "radius (default: k/2 of the loitered target)")
+    plan_parser.add_argument("--no-picture", action="store_true", help="skip plan.png")
+    plan_parser.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    plan_parser.set_defaults(run=_plan_command)
     return parser
 
 

@@ -309,5 +309,7 @@ def read_waypoints(path: str | Path, mission: Mission) -> dict[str, np.ndarray]:
 def read_mission(targets_path: str | Path, vehicles_path: str | Path,
                  sensor: Sensor | str = Sensor.LOW_SNR) -> Mission:
     """A mission from a targets.csv and a vehicles.csv."""
+    path = Path(targets_path)
+    name = path.absolute().parent.name if path.stem == "targets" else path.stem
     return Mission(tuple(read_targets(targets_path)), tuple(read_vehicles(vehicles_path)),
-                   Sensor(sensor), name=Path(targets_path).stem)
+                   Sensor(sensor), name=name)

@@ -4,9 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from typing import TYPE_CHECKING
+
 from .verify import Verification
 
-__all__ = ["table", "verification_table"]
+if TYPE_CHECKING:
+    from .tours import Plan
+
+__all__ = ["table", "verification_table", "plan_summary"]
 
 
 def table(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
@@ -42,3 +47,27 @@ def verification_table(result: Verification) -> str:
     summary = (f"mission time t_f = {result.mission_time:.6g} s; "
                f"{len(rows) - unsatisfied}/{len(rows)} targets satisfied")
     return f"{body}\n{summary}"
+
+
+def plan_summary(plan: Plan) -> str:
+    """t_f, each vehicle's length, time and targets, the clusters, the worst target's margin."""
+    result = plan.verification
+    tours = {t.vehicle_id: t for t in plan.tours}
+    rows = [(vid, float(length), float(t), len(tours[vid].target_ids) if vid in tours else 0)
+            for vid, length, t in zip(result.vehicle_ids, result.path_lengths, result.path_times,
+                                      strict=True)]
+    body = table(("vehicle", "length m", "time s", "targets"), rows)
+    clusters = list(plan.clusters)
+    multi = sum(1 for c in set(clusters) if clusters.count(c) > 1)
+    worst = int(result.ratios.argmin())
+    lines = [
+        f"mission time t_f = {result.mission_time:.6g} s  ({plan.mission.sensor}, "
+        f"{len(result.target_ids)} targets, {len(result.vehicle_ids)} vehicles)",
+        body,
+        f"clusters: {multi} with several targets, "
+        f"{sum(1 for c in set(clusters) if clusters.count(c) == 1)} isolated targets",
+        f"worst margin: target {result.target_ids[worst]} collects "
+        f"{result.ratios[worst]:.6g} x its requirement; "
+        f"{int(result.satisfied.sum())}/{len(result.target_ids)} satisfied",
+    ]
+    return "\n".join(lines)

@@ -1,0 +1,250 @@
+"""The planner: disks -> min-max routing -> refinement -> verify-and-repair -> Plan.
+
+1. Every target gets a visibility disk (the pass radius for the fleet's smallest gain w/V; the
+   last target of a free-end tour is approached head-on, so its disk is the approach radius).
+   Under shannon, a target that even a pass straight through cannot satisfy is loitered over.
+2. OR-Tools routes the fleet on close-enough costs (centre distances less both radii), in time.
+3. Each tour's turning points are moved inside their disks to shorten it (straight legs joined
+   by short turns, the paper's Proposition 1); turn-radius vehicles fly Dubins curves.
+4. The integrator checks the whole plan. A target short of its requirement gets its disk
+   shrunk (or its loiter lengthened) and the tours are re-refined, until every target is
+   satisfied; a plan that cannot be repaired raises InfeasibleError. Then disks of targets
+   with a large surplus are grown while the plan stays verified and gets faster.
+The reported mission time is always the verified one.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from contextlib import nullcontext
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InfeasibleError
+from .geometry import visibility_disks
+from .mission import Mission, Sensor
+from .refine import shortest_through_disks, tour_path
+from .routing import RoutingProblem, solve_routing
+from .sensing import approach_radius, rate
+from .tours import Plan, Tour
+from .verify import Verification, verify
+
+__all__ = ["plan", "DEFAULT_LOITER_FRACTION"]
+
+log = logging.getLogger("tourplan")
+
+# Loiter circle radius where the vehicle has no turn radius and the user gave none: this
+# fraction of the target's k. At r = k/2 a circle collects w ln 17 per second, so one lap
+# (pi k metres) gets about what a pass straight through the target does.
+DEFAULT_LOITER_FRACTION = 0.5
+_MAX_REPAIRS = 40
+_SHRINK_FLOOR = 1e-3  # a disk shrunk below this fraction of its pass radius becomes a loiter
+
+
+@dataclass
+class _State:
+    """What the repair loop adjusts: disk radii and loiter sweeps per target."""
+
+    radii: np.ndarray  # current disk radius (turning points stay within it)
+    loiter_radius: np.ndarray  # circle radius of a loiter (per target, for its vehicle)
+    loiter_sweep: np.ndarray  # radians flown around the target; 0 = no loiter
+
+
+def plan(mission: Mission, *, time_limit: float = 10.0, iterations: int | None = None,
+         seed: int = 0, loiter_radius: float | None = None, progress: bool = False) -> Plan:
+    """Verified, time-optimised tours for the whole fleet.
+
+    time_limit bounds the routing search (seconds); iterations, when given, replaces the clock
+    by a fixed search budget so that the same inputs and seed give the same plan. Raises
+    InfeasibleError when no repair satisfies every target.
+    """
+    if time_limit <= 0:
+        raise ValueError("time_limit must be > 0")
+    started = time.perf_counter()
+    reporter = _Reporter(progress)
+    with reporter:
+        reporter("visibility disks")
+        disks = visibility_disks(mission)
+        state = _initial_state(mission, disks.radii, loiter_radius)
+        reporter("routing")
+        problem = _routing_problem(mission, state)
+        routes = solve_routing(problem, time_limit=time_limit, iterations=iterations, seed=seed,
+                               on_progress=None)
+        orders = [list(o) for o in routes.orders]
+        _use_approach_radii(mission, orders, state)
+        reporter("refining and verifying")
+        tours, result = _refine_and_verify(mission, orders, state)
+        repairs = 0
+        while not result.satisfied.all():
+            if repairs >= _MAX_REPAIRS:
+                short = [mission.targets[j].id for j in np.flatnonzero(~result.satisfied)]
+                raise InfeasibleError(
+                    f"could not satisfy target(s) {', '.join(short[:5])} after {repairs} "
+                    "repairs (collected/required "
+                    f"{result.ratios[~result.satisfied].min():.4g})")
+            _repair(mission, state, result, disks.radii)
+            tours, result = _refine_and_verify(mission, orders, state)
+            repairs += 1
+        reporter("growing disks with surplus")
+        tours, result, grown = _grow_surplus(mission, orders, state, tours, result)
+    wall = time.perf_counter() - started
+    solver = {
+        "name": "tourplan",
+        "time_limit_s": time_limit,
+        "iterations": iterations,
+        "seed": seed,
+        "loiter_radius": loiter_radius,
+        "routing": routes.stats,
+        "repairs": repairs,
+        "growth_rounds": grown,
+        "wall_s": wall,
+    }
+    log.info("plan: t_f %.6g s after %d repairs, %.2f s", result.mission_time, repairs, wall)
+    return Plan(mission, tuple(tours), result, clusters=disks.clusters,
+                disk_radii=state.radii.copy(), solver=solver)
+
+
+class _Reporter:
+    """A one-line progress display on stderr (rich), only when asked for."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.status = None
+        if enabled:
+            from rich.console import Console
+
+            self.status = Console(stderr=True).status("planning")
+
+    def __enter__(self) -> _Reporter:
+        (self.status or nullcontext()).__enter__()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        (self.status or nullcontext()).__exit__(*exc)
+
+    def __call__(self, phase: str) -> None:
+        if self.status is not None:
+            self.status.update(f"planning: {phase}")
+
+
+def _initial_state(mission: Mission, pass_radii: np.ndarray,
+                   loiter_radius: float | None) -> _State:
+    n = len(mission.targets)
+    circle = np.array([loiter_radius if loiter_radius is not None
+                       else DEFAULT_LOITER_FRACTION * t.k for t in mission.targets])
+    # A loiter must be flyable by every vehicle: at least the largest turn radius.
+    circle = np.maximum(circle, max(v.turn_radius for v in mission.vehicles))
+    state = _State(radii=pass_radii.astype(float).copy(), loiter_radius=circle,
+                   loiter_sweep=np.zeros(n))
+    gain = min(v.gain for v in mission.vehicles)
+    for j in np.flatnonzero(state.radii <= 0):
+        _start_loiter(mission, state, j, gain)
+    return state
+
+
+def _start_loiter(mission: Mission, state: _State, j: int, gain: float) -> None:
+    """Turn target j into a loiter: enough angle to collect its requirement on the circle."""
+    target = mission.targets[j]
+    radius = state.loiter_radius[j]
+    per_metre = gain * float(rate(mission.sensor, target.k, radius))
+    state.radii[j] = radius
+    state.loiter_sweep[j] = max(state.loiter_sweep[j], target.info / per_metre / radius)
+
+
+def _routing_problem(mission: Mission, state: _State) -> RoutingProblem:
+    """Nodes: targets, then vehicle starts, then fixed ends; close-enough distances."""
+    n, m = len(mission.targets), len(mission.vehicles)
+    starts = np.array([v.start for v in mission.vehicles])
+    fixed = [i for i, v in enumerate(mission.vehicles) if v.end is not None]
+    ends = np.array([mission.vehicles[i].end for i in fixed]).reshape(-1, 2)
+    points = np.vstack([mission.positions, starts, ends])
+    radii = np.concatenate([state.radii, np.zeros(m + len(fixed))])
+    distances = np.hypot(*(points[:, None, :] - points[None, :, :]).transpose(2, 0, 1))
+    distances = np.maximum(distances - radii[:, None] - radii[None, :], 0.0)
+    service = np.concatenate([state.loiter_sweep * state.loiter_radius,
+                              np.zeros(m + len(fixed))])
+    end_nodes = [None] * m
+    for slot, i in enumerate(fixed):
+        end_nodes[i] = n + m + slot
+    return RoutingProblem(distances, tuple(range(n)), tuple(range(n, n + m)), tuple(end_nodes),
+                          tuple(v.speed for v in mission.vehicles), service)
+
+
+def _use_approach_radii(mission: Mission, orders: list[list[int]], state: _State) -> None:
+    """The last target of a free-end tour is flown at head-on and the tour stops at its disk,
+    so that disk is the approach radius (where a head-on approach has collected enough)."""
+    for vehicle, order in zip(mission.vehicles, orders, strict=True):
+        if vehicle.end is None and order and state.loiter_sweep[order[-1]] == 0:
+            j = order[-1]
+            target = mission.targets[j]
+            state.radii[j] = min(state.radii[j],
+                                 approach_radius(mission.sensor, target.k,
+                                                 target.info / vehicle.gain))
+            if state.radii[j] <= 0:
+                _start_loiter(mission, state, j, vehicle.gain)
+
+
+def _refine_and_verify(mission: Mission, orders: list[list[int]], state: _State
+                       ) -> tuple[list[Tour], Verification]:
+    tours = []
+    for vehicle, order in zip(mission.vehicles, orders, strict=True):
+        if not order:
+            tours.append(Tour(vehicle.id, [vehicle.start] + ([vehicle.end] if vehicle.end
+                                                             else []), ()))
+            continue
+        index = np.asarray(order)
+        centres = mission.positions[index]
+        turning = shortest_through_disks(np.asarray(vehicle.start), centres, state.radii[index],
+                                         None if vehicle.end is None else np.asarray(vehicle.end))
+        loiters = [(centres[i], float(state.loiter_radius[j]), float(state.loiter_sweep[j]))
+                   if state.loiter_sweep[j] > 0 else None for i, j in enumerate(order)]
+        points = tour_path(np.asarray(vehicle.start), turning, loiters,
+                           turn_radius=vehicle.turn_radius, start_heading=vehicle.heading,
+                           end=None if vehicle.end is None else np.asarray(vehicle.end))
+        tours.append(Tour(vehicle.id, points, tuple(mission.targets[j].id for j in order)))
+    return tours, verify(mission, {t.vehicle_id: t.points for t in tours})
+
+
+def _repair(mission: Mission, state: _State, result: Verification,
+            pass_radii: np.ndarray) -> None:
+    """Shrink the disk of each short target (info grows roughly as 1/r^3), or lengthen its
+    loiter by the missing information at the circle's rate; a disk shrunk to almost nothing
+    becomes a loiter."""
+    gain = min(v.gain for v in mission.vehicles)
+    for j in np.flatnonzero(~result.satisfied):
+        ratio = float(result.ratios[j])
+        target = mission.targets[j]
+        if state.loiter_sweep[j] > 0:
+            missing = target.info - result.collected[j]
+            per_metre = gain * float(rate(mission.sensor, target.k, state.loiter_radius[j]))
+            state.loiter_sweep[j] += 1.1 * missing / per_metre / state.loiter_radius[j] + 1e-3
+            continue
+        factor = min(0.97, 0.97 * max(ratio, 1e-3) ** (1.0 / 3.0))
+        state.radii[j] *= max(factor, 0.3)
+        reference = pass_radii[j] if pass_radii[j] > 0 else target.k
+        if state.radii[j] < _SHRINK_FLOOR * reference or (
+                mission.sensor is Sensor.SHANNON and ratio < 1e-9):
+            _start_loiter(mission, state, j, gain)
+
+
+def _grow_surplus(mission: Mission, orders: list[list[int]], state: _State, tours: list[Tour],
+                  result: Verification, rounds: int = 3
+                  ) -> tuple[list[Tour], Verification, int]:
+    """Grow the disks of targets that collect much more than needed (neighbours' passes add
+    up); keep a round only if the plan still verifies and its mission time falls."""
+    accepted = 0
+    for _ in range(rounds):
+        surplus = (result.ratios > 1.15) & (state.loiter_sweep == 0)
+        if not surplus.any():
+            break
+        trial = _State(state.radii.copy(), state.loiter_radius, state.loiter_sweep)
+        trial.radii[surplus] *= np.minimum(1.25, (result.ratios[surplus] / 1.05) ** (1 / 3))
+        trial_tours, trial_result = _refine_and_verify(mission, orders, trial)
+        if not trial_result.ok or trial_result.mission_time >= result.mission_time * (1 - 1e-9):
+            break
+        state.radii[:] = trial.radii
+        tours, result = trial_tours, trial_result
+        accepted += 1
+    return tours, result, accepted
+

@@ -1,0 +1,245 @@
+"""Refinement of a visiting order into the paper's shape: straight legs joined by short turns.
+
+For a fixed order, the turning points are moved inside their disks to make the route as short
+as possible, a convex problem (a sum of distances with each point constrained to a disk). It is
+solved by block-coordinate descent, vectorised over alternate points: with its neighbours a and
+b fixed, a point's best place in its disk is on the segment ab when that crosses the disk (no
+turn at all: the target is served in passing), else on the circle where the unit vectors to a
+and b sum to an outward normal (found by a fixed-point iteration). Vehicles with a turn radius
+then fly Dubins curves between the turning points, and loiters are circles sampled as chords.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "shortest_through_disks",
+    "CHORD_ANGLE",
+    "circle_arc",
+    "dubins_path",
+    "tour_path",
+]
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, norm, out=np.zeros_like(v), where=norm > 0)
+
+
+def _best_in_disk(a: np.ndarray, b: np.ndarray, centre: np.ndarray, radius: np.ndarray,
+                  current: np.ndarray) -> np.ndarray:
+    """argmin |p - a| + |p - b| over the disks, vectorised (b may be nan: no successor)."""
+    no_next = np.isnan(b).any(axis=1)
+    b = np.where(no_next[:, None], a, b)
+    ab = b - a
+    ab2 = (ab * ab).sum(axis=1)
+    t = np.clip(np.divide(((centre - a) * ab).sum(axis=1), ab2, out=np.zeros_like(ab2),
+                          where=ab2 > 0), 0.0, 1.0)
+    nearest = a + t[:, None] * ab  # the point of segment ab closest to the centre
+    gap = np.linalg.norm(nearest - centre, axis=1)
+    crosses = gap <= radius
+    # Off the segment: start from the circle point facing the segment, then iterate the
+    # optimality condition p = c + r * unit(unit(a - p) + unit(b - p)).
+    direction = _unit(nearest - centre)
+    fallback = _unit(current - centre)
+    direction = np.where((np.linalg.norm(direction, axis=1) > 0)[:, None], direction, fallback)
+    p = centre + radius[:, None] * direction
+    for _ in range(8):
+        pull = _unit(a - p) + _unit(b - p)
+        pull = np.where((np.linalg.norm(pull, axis=1) > 1e-12)[:, None], pull, p - centre)
+        p = centre + radius[:, None] * _unit(pull)
+    return np.where(crosses[:, None], nearest, p)
+
+
+def shortest_through_disks(start: np.ndarray, centres: np.ndarray, radii: np.ndarray,
+                           end: np.ndarray | None = None, *, initial: np.ndarray | None = None,
+                           tolerance: float = 1e-9, max_sweeps: int = 2000) -> np.ndarray:
+    """Turning points p_1..p_n, p_i within distance radii[i] of centres[i], minimising
+    |start - p_1| + sum |p_i - p_(i+1)| (+ |p_n - end| when the end is fixed).
+
+    Stops when no point moves more than tolerance x the route's extent in a sweep."""
+    centres = np.asarray(centres, dtype=float).reshape(-1, 2)
+    radii = np.maximum(np.asarray(radii, dtype=float), 0.0)
+    n = len(centres)
+    if n == 0:
+        return centres.copy()
+    points = centres.copy() if initial is None else np.array(initial, dtype=float)
+    after = np.array(end, dtype=float)[None] if end is not None else np.full((1, 2), np.nan)
+    scale = max(1.0, float(np.ptp(np.vstack([centres, [start]]), axis=0).max()))
+    parity = [np.arange(0, n, 2), np.arange(1, n, 2)]
+    for _ in range(max_sweeps):
+        moved = 0.0
+        for idx in parity:
+            if len(idx) == 0:
+                continue
+            padded = np.vstack([[start], points, after])
+            new = _best_in_disk(padded[idx], padded[idx + 2], centres[idx], radii[idx],
+                                points[idx])
+            moved = max(moved, float(np.abs(new - points[idx]).max()))
+            points[idx] = new
+        if moved <= tolerance * scale:
+            break
+    return points
+
+
+# Largest angle step whose chord stays within 1e-3 x radius of its arc (the spec's sampling).
+CHORD_ANGLE = 2.0 * math.acos(1.0 - 1e-3)
+
+
+def circle_arc(centre: np.ndarray, radius: float, start_angle: float, sweep: float
+               ) -> np.ndarray:
+    """Points along a circle from start_angle through sweep radians (sign = direction),
+    spaced so the chords stay within 1e-3 x radius of the arc; includes both ends."""
+    steps = max(1, math.ceil(abs(sweep) / CHORD_ANGLE - 1e-12))
+    angles = start_angle + np.linspace(0.0, sweep, steps + 1)
+    return np.asarray(centre) + radius * np.c_[np.cos(angles), np.sin(angles)]
+
+
+def _mod2pi(angle: float) -> float:
+    return angle % (2.0 * math.pi)
+
+
+def _dubins_words(alpha: float, beta: float, d: float) -> list[tuple[str, tuple[float, ...]]]:
+    """Candidate Dubins paths in normalised form (turn radius 1): word and segment lengths."""
+    sa, sb, ca, cb = math.sin(alpha), math.sin(beta), math.cos(alpha), math.cos(beta)
+    cab = math.cos(alpha - beta)
+    words = []
+    p2 = 2 + d * d - 2 * cab + 2 * d * (sa - sb)  # LSL
+    if p2 >= 0:
+        tmp = math.atan2(cb - ca, d + sa - sb)
+        words.append(("LSL", (_mod2pi(tmp - alpha), math.sqrt(p2), _mod2pi(beta - tmp))))
+    p2 = 2 + d * d - 2 * cab + 2 * d * (sb - sa)  # RSR
+    if p2 >= 0:
+        tmp = math.atan2(ca - cb, d - sa + sb)
+        words.append(("RSR", (_mod2pi(alpha - tmp), math.sqrt(p2), _mod2pi(tmp - beta))))
+    p2 = -2 + d * d + 2 * cab + 2 * d * (sa + sb)  # LSR
+    if p2 >= 0:
+        p = math.sqrt(p2)
+        tmp = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
+        words.append(("LSR", (_mod2pi(tmp - alpha), p, _mod2pi(tmp - _mod2pi(beta)))))
+    p2 = -2 + d * d + 2 * cab - 2 * d * (sa + sb)  # RSL
+    if p2 >= 0:
+        p = math.sqrt(p2)
+        tmp = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
+        words.append(("RSL", (_mod2pi(alpha - tmp), p, _mod2pi(beta - tmp))))
+    tmp = (6.0 - d * d + 2 * cab + 2 * d * (sa - sb)) / 8.0  # RLR
+    if abs(tmp) <= 1:
+        p = _mod2pi(2 * math.pi - math.acos(tmp))
+        t = _mod2pi(alpha - math.atan2(ca - cb, d - sa + sb) + p / 2.0)
+        words.append(("RLR", (t, p, _mod2pi(alpha - beta - t + p))))
+    tmp = (6.0 - d * d + 2 * cab + 2 * d * (sb - sa)) / 8.0  # LRL
+    if abs(tmp) <= 1:
+        p = _mod2pi(2 * math.pi - math.acos(tmp))
+        t = _mod2pi(-alpha + math.atan2(-ca + cb, d + sa - sb) + p / 2.0)
+        words.append(("LRL", (t, p, _mod2pi(_mod2pi(beta) - alpha + 2 * p))))
+    return words
+
+
+def dubins_path(start: np.ndarray, start_heading: float, end: np.ndarray, end_heading: float,
+                radius: float) -> np.ndarray:
+    """The shortest curvature-bounded path between two poses (Dubins 1957), sampled: straight
+    parts by their ends, arcs by chords within 1e-3 x radius. Includes both end points."""
+    start = np.asarray(start, dtype=float)
+    end = np.asarray(end, dtype=float)
+    delta = end - start
+    dist = float(np.hypot(*delta)) / radius
+    theta = math.atan2(delta[1], delta[0]) if dist > 0 else 0.0
+    alpha, beta = _mod2pi(start_heading - theta), _mod2pi(end_heading - theta)
+    candidates = _dubins_words(alpha, beta, dist)
+    if not candidates:  # numerically degenerate: fall back to a straight line
+        return np.vstack([start, end])
+    word, lengths = min(candidates, key=lambda c: sum(c[1]))
+    points = [start]
+    position, heading = start.copy(), start_heading
+    for move, length in zip(word, lengths, strict=True):
+        if length <= 1e-12:
+            continue
+        if move == "S":
+            position = position + radius * length * np.array([math.cos(heading),
+                                                              math.sin(heading)])
+            points.append(position)
+            continue
+        turn = 1.0 if move == "L" else -1.0
+        centre = position + radius * np.array([-math.sin(heading), math.cos(heading)]) * turn
+        start_angle = math.atan2(position[1] - centre[1], position[0] - centre[0])
+        arc = circle_arc(centre, radius, start_angle, turn * length)
+        points.extend(arc[1:])
+        position = arc[-1]
+        heading += turn * length
+    points[-1] = end  # remove the rounding drift of the last sample
+    return np.vstack(points)
+
+
+def tour_path(start: np.ndarray, turning_points: np.ndarray,
+              loiters: list[tuple[np.ndarray, float, float] | None], *, turn_radius: float = 0.0,
+              start_heading: float | None = None, end: np.ndarray | None = None) -> np.ndarray:
+    """The polyline a vehicle flies: start -> turning points (-> end), with loiters.
+
+    loiters[i], when given, is (centre, radius, sweep): at turning point i (on that circle)
+    the vehicle flies `sweep` radians counter-clockwise around the centre before going on.
+    With a turn radius, each turning point is passed with the heading of the chord from the
+    previous exit to the next entry (so the vehicle goes through it, inside its disk), loiters
+    are entered and left on their tangent, and consecutive poses are joined by Dubins paths.
+    """
+    start = np.asarray(start, dtype=float)
+    entries, exits, arcs = [], [], []
+    for point, loiter in zip(np.asarray(turning_points, dtype=float).reshape(-1, 2), loiters,
+                             strict=True):
+        if loiter is None:
+            entries.append((point, None))
+            exits.append((point, None))
+            arcs.append(None)
+            continue
+        centre, radius, sweep = loiter
+        angle = math.atan2(point[1] - centre[1], point[0] - centre[0])
+        arc = circle_arc(centre, radius, angle, sweep)
+        entries.append((arc[0], angle + math.pi / 2))
+        exits.append((arc[-1], angle + sweep + math.pi / 2))
+        arcs.append(arc)
+    if end is not None:
+        end = np.asarray(end, dtype=float)
+        entries.append((end, None))
+        exits.append((end, None))
+        arcs.append(None)
+    if turn_radius <= 0:
+        pieces = [start[None]]
+        for (entry, _), arc in zip(entries, arcs, strict=True):
+            pieces.append(entry[None] if arc is None else arc)
+        return _drop_repeats(np.vstack(pieces))
+    # Headings where none is fixed: along the chord from the previous exit to the next entry.
+    poses = [(start, start_heading)] + entries
+    previous_exit = [start] + [e[0] for e in exits]
+    headings = []
+    for i, (point, heading) in enumerate(poses):
+        if heading is not None:
+            headings.append(heading)
+            continue
+        before = previous_exit[i - 1] if i > 0 else point
+        after = entries[i][0] if i < len(entries) else point
+        if i == 0 and len(entries):
+            before, after = point, entries[0][0]
+        delta = after - before
+        if np.hypot(*delta) == 0:
+            delta = point - before
+        headings.append(math.atan2(delta[1], delta[0]) if np.hypot(*delta) > 0 else 0.0)
+    pieces = [start[None]]
+    pose = (start, headings[0])
+    for i, (entry, _) in enumerate(entries):
+        pieces.append(dubins_path(pose[0], pose[1], entry, headings[i + 1], turn_radius)[1:])
+        if arcs[i] is not None:
+            pieces.append(arcs[i][1:])
+            pose = exits[i]
+        else:
+            pose = (entry, headings[i + 1])
+    return _drop_repeats(np.vstack(pieces))
+
+
+def _drop_repeats(points: np.ndarray) -> np.ndarray:
+    """Remove consecutive duplicate points (zero-length segments carry nothing)."""
+    if len(points) < 2:
+        return points
+    keep = np.r_[True, np.hypot(*np.diff(points, axis=0).T) > 0]
+    return points[keep]

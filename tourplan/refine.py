@@ -1,19 +1,22 @@
 """Refinement of a visiting order into the paper's shape: straight legs joined by short turns.
 
 For a fixed order, the turning points are moved inside their disks to make the route as short
-as possible, a convex problem (a sum of distances with each point constrained to a disk). It is
-solved by block-coordinate descent, vectorised over alternate points: with its neighbours a and
-b fixed, a point's best place in its disk is on the segment ab when that crosses the disk (no
-turn at all: the target is served in passing), else on the circle where the unit vectors to a
-and b sum to an outward normal (found by a fixed-point iteration). Vehicles with a turn radius
-then fly Dubins curves between the turning points, and loiters are circles sampled as chords.
+as possible: a convex problem (a sum of distances with each point constrained to a disk), solved
+exactly as a second-order cone program (Clarabel). Where a straight leg crosses a disk the point
+lies on it (no turn: the target is served in passing). Vehicles with a turn radius then fly
+Dubins curves between the turning points, and loiters are circles sampled as chords.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 
+import clarabel
 import numpy as np
+from scipy import sparse
+
+log = logging.getLogger("tourplan")
 
 __all__ = [
     "shortest_through_disks",
@@ -24,65 +27,74 @@ __all__ = [
 ]
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
-    norm = np.linalg.norm(v, axis=-1, keepdims=True)
-    return np.divide(v, norm, out=np.zeros_like(v), where=norm > 0)
-
-
-def _best_in_disk(a: np.ndarray, b: np.ndarray, centre: np.ndarray, radius: np.ndarray,
-                  current: np.ndarray) -> np.ndarray:
-    """argmin |p - a| + |p - b| over the disks, vectorised (b may be nan: no successor)."""
-    no_next = np.isnan(b).any(axis=1)
-    b = np.where(no_next[:, None], a, b)
-    ab = b - a
-    ab2 = (ab * ab).sum(axis=1)
-    t = np.clip(np.divide(((centre - a) * ab).sum(axis=1), ab2, out=np.zeros_like(ab2),
-                          where=ab2 > 0), 0.0, 1.0)
-    nearest = a + t[:, None] * ab  # the point of segment ab closest to the centre
-    gap = np.linalg.norm(nearest - centre, axis=1)
-    crosses = gap <= radius
-    # Off the segment: start from the circle point facing the segment, then iterate the
-    # optimality condition p = c + r * unit(unit(a - p) + unit(b - p)).
-    direction = _unit(nearest - centre)
-    fallback = _unit(current - centre)
-    direction = np.where((np.linalg.norm(direction, axis=1) > 0)[:, None], direction, fallback)
-    p = centre + radius[:, None] * direction
-    for _ in range(8):
-        pull = _unit(a - p) + _unit(b - p)
-        pull = np.where((np.linalg.norm(pull, axis=1) > 1e-12)[:, None], pull, p - centre)
-        p = centre + radius[:, None] * _unit(pull)
-    return np.where(crosses[:, None], nearest, p)
-
-
 def shortest_through_disks(start: np.ndarray, centres: np.ndarray, radii: np.ndarray,
-                           end: np.ndarray | None = None, *, initial: np.ndarray | None = None,
-                           tolerance: float = 1e-9, max_sweeps: int = 2000) -> np.ndarray:
-    """Turning points p_1..p_n, p_i within distance radii[i] of centres[i], minimising
+                           end: np.ndarray | None = None) -> np.ndarray:
+    """Turning points p_1..p_n, with |p_i - centres[i]| <= radii[i], minimising
     |start - p_1| + sum |p_i - p_(i+1)| (+ |p_n - end| when the end is fixed).
 
-    Stops when no point moves more than tolerance x the route's extent in a sweep."""
+    A second-order cone program, solved by Clarabel's interior-point method. Where many
+    placements are equally short (a straight leg across overlapping disks), an interior-point
+    method lands in the middle of them, which keeps the passes well inside the disks.
+    """
     centres = np.asarray(centres, dtype=float).reshape(-1, 2)
     radii = np.maximum(np.asarray(radii, dtype=float), 0.0)
     n = len(centres)
     if n == 0:
         return centres.copy()
-    points = centres.copy() if initial is None else np.array(initial, dtype=float)
-    after = np.array(end, dtype=float)[None] if end is not None else np.full((1, 2), np.nan)
-    scale = max(1.0, float(np.ptp(np.vstack([centres, [start]]), axis=0).max()))
-    parity = [np.arange(0, n, 2), np.arange(1, n, 2)]
-    for _ in range(max_sweeps):
-        moved = 0.0
-        for idx in parity:
-            if len(idx) == 0:
-                continue
-            padded = np.vstack([[start], points, after])
-            new = _best_in_disk(padded[idx], padded[idx + 2], centres[idx], radii[idx],
-                                points[idx])
-            moved = max(moved, float(np.abs(new - points[idx]).max()))
-            points[idx] = new
-        if moved <= tolerance * scale:
-            break
-    return points
+    start = np.asarray(start, dtype=float)
+    # Work relative to the start and in units of the route's extent, for a well-scaled problem.
+    scale = max(float(np.abs(centres - start).max()), float(radii.max()), 1e-300)
+    c = (centres - start) / scale
+    r = radii / scale
+    e = None if end is None else (np.asarray(end, dtype=float) - start) / scale
+    legs = n + (e is not None)
+    nvar = 2 * n + legs  # p (x, y per point), then one length per leg
+    rows, cols, vals, rhs = [], [], [], []
+
+    def cone(row: int, t_col: int | None, t_const: float, plus: int | None,
+             minus: int | None, const: np.ndarray) -> None:
+        """Rows for (t, p_plus - p_minus + const) in the second-order cone; s = b - A x."""
+        if t_col is not None:
+            rows.append(row), cols.append(t_col), vals.append(-1.0)
+        rhs.append(t_const)
+        for axis in (0, 1):
+            if plus is not None:
+                rows.append(row + 1 + axis), cols.append(2 * plus + axis), vals.append(-1.0)
+            if minus is not None:
+                rows.append(row + 1 + axis), cols.append(2 * minus + axis), vals.append(1.0)
+            rhs.append(float(const[axis]))
+
+    row = 0
+    zero = np.zeros(2)
+    cone(row, 2 * n, 0.0, 0, None, zero)  # start (the origin here) to p_1
+    row += 3
+    for i in range(n - 1):
+        cone(row, 2 * n + 1 + i, 0.0, i + 1, i, zero)
+        row += 3
+    if e is not None:
+        cone(row, 2 * n + n, 0.0, None, n - 1, e)
+        row += 3
+    for i in range(n):
+        cone(row, None, float(r[i]), i, None, -c[i])
+        row += 3
+    a_matrix = sparse.csc_matrix((vals, (rows, cols)), shape=(row, nvar))
+    q = np.concatenate([np.zeros(2 * n), np.ones(legs)])
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    solver = clarabel.DefaultSolver(sparse.csc_matrix((nvar, nvar)), q, a_matrix,
+                                    np.array(rhs), [clarabel.SecondOrderConeT(3)] * (row // 3),
+                                    settings)
+    solution = solver.solve()
+    if str(solution.status) not in ("Solved", "AlmostSolved"):
+        log.warning("refinement: Clarabel status %s; keeping the disk centres", solution.status)
+        return centres.copy()
+    points = np.asarray(solution.x[: 2 * n]).reshape(n, 2)
+    # Pull any point the solver left a rounding error outside its disk back onto it.
+    offset = points - c
+    norm = np.hypot(offset[:, 0], offset[:, 1])
+    outside = norm > r
+    points[outside] = c[outside] + offset[outside] * (r[outside] / norm[outside])[:, None]
+    return start + scale * points
 
 
 # Largest angle step whose chord stays within 1e-3 x radius of its arc (the spec's sampling).

@@ -1,0 +1,120 @@
+"""The planner end to end: every plan verified, clusters, TSP reduction, Proposition 2,
+mixed fleets, fixed ends, starts inside disks, shannon targets that need more than a pass."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tourplan import Mission, Sensor, Target, Vehicle, verify
+from tourplan.geometry import visibility_disks
+from tourplan.planner import plan
+from tourplan.sensing import pass_through_capacity
+
+FAST = {"time_limit": 1.0, "iterations": 20}
+
+
+def _random_mission(seed: int, sensor: Sensor, n: int = 8, m: int = 2) -> Mission:
+    rng = np.random.default_rng(seed)
+    targets = tuple(Target(f"t{i}", *rng.uniform(0, 200, 2), k=rng.uniform(2, 15),
+                           info=rng.uniform(0.2, 3)) for i in range(n))
+    vehicles = tuple(Vehicle(f"v{i}", *rng.uniform(0, 50, 2), speed=rng.uniform(1, 3),
+                             bandwidth=rng.uniform(0.5, 2),
+                             turn_radius=float(rng.choice([0.0, 3.0])),
+                             end=(0.0, 0.0) if i == 1 else None) for i in range(m))
+    return Mission(targets, vehicles, sensor)
+
+
+@pytest.mark.parametrize("sensor", [Sensor.LOW_SNR, Sensor.SHANNON])
+@pytest.mark.parametrize("seed", range(4))
+def test_random_missions_plan_and_verify(seed, sensor):
+    """Small random missions (mixed fleet, a fixed end, turn radii): the plan verifies
+    independently, every path starts at its vehicle and ends where required."""
+    mission = _random_mission(seed, sensor)
+    result = plan(mission, **FAST)
+    again = verify(mission, result.paths)
+    assert again.ok and result.ok
+    assert again.mission_time == pytest.approx(result.mission_time)
+    for vehicle in mission.vehicles:
+        points = result.paths[vehicle.id]
+        assert np.allclose(points[0], vehicle.start)
+        if vehicle.end is not None:
+            assert np.allclose(points[-1], vehicle.end)
+    served = sorted(sum((t.target_ids for t in result.tours), ()))
+    assert served == sorted(t.id for t in mission.targets)
+
+
+def test_clusters_of_overlapping_disks():
+    """Two tight groups and a loner: three clusters, the loner isolated and poorly visible."""
+    targets = [Target(f"a{i}", 10.0 * i, 0.0, k=10.0, info=1.0) for i in range(3)]
+    targets += [Target(f"b{i}", 1000.0 + 10.0 * i, 0.0, k=10.0, info=1.0) for i in range(3)]
+    targets += [Target("loner", 500.0, 400.0, k=0.5, info=1.0)]
+    mission = Mission(tuple(targets), (Vehicle("v", 0, 0, speed=1.0, bandwidth=1.0),))
+    disks = visibility_disks(mission)
+    assert disks.clusters == (0, 0, 0, 1, 1, 1, 2)
+    assert disks.isolated.tolist() == [False] * 6 + [True]
+    assert disks.poorly_visible.tolist() == [False] * 6 + [True]
+
+
+def test_tiny_disks_reduce_to_the_travelling_salesman():
+    """Poorly visible targets on a regular 12-gon, one vehicle returning to its start on a
+    vertex: the tour is within 1 % of the perimeter, the optimum (Corollary 1)."""
+    angles = 2 * np.pi * np.arange(12) / 12
+    radius = 100.0
+    targets = tuple(Target(f"p{i}", radius * np.cos(a), radius * np.sin(a), k=0.05, info=1.0)
+                    for i, a in enumerate(angles[1:]))
+    vehicle = Vehicle("v", radius, 0.0, speed=1.0, bandwidth=1.0, end=(radius, 0.0))
+    result = plan(Mission(targets, (vehicle,)), **FAST)
+    perimeter = 12 * 2 * radius * np.sin(np.pi / 12)
+    assert result.ok
+    assert perimeter * 0.95 < result.mission_time <= perimeter * 1.01
+
+
+def test_proposition_2_mission_time_falls_with_visibility():
+    """As every k grows, t_f falls towards 0 (the paper's Proposition 2)."""
+    rng = np.random.default_rng(2)
+    base = [(x, y) for x, y in rng.uniform(20, 100, (5, 2))]
+    times = []
+    for k in (1.0, 4.0, 16.0, 64.0):
+        targets = tuple(Target(f"t{i}", x, y, k=k, info=1.0) for i, (x, y) in enumerate(base))
+        result = plan(Mission(targets, (Vehicle("v", 0, 0, 1.0, 1.0),)), **FAST)
+        assert result.ok
+        times.append(result.mission_time)
+    assert all(a > b for a, b in zip(times, times[1:]))
+    assert times[-1] < 0.05 * times[0]
+
+
+def test_vehicle_starting_inside_a_disk():
+    """A vehicle that starts inside a large disk still produces a verified plan."""
+    targets = (Target("near", 1.0, 0.0, k=10.0, info=0.5), Target("far", 80.0, 0.0, k=3, info=1))
+    result = plan(Mission(targets, (Vehicle("v", 0.0, 0.0, 1.0, 1.0),)), **FAST)
+    assert result.ok
+
+
+def test_shannon_target_beyond_one_pass_gets_a_loiter():
+    """Under shannon a requirement above the pass-through capacity is met by loitering."""
+    k, speed, bandwidth = 2.0, 1.0, 1.0
+    need = 3.0 * pass_through_capacity(k) * bandwidth / speed
+    mission = Mission((Target("deep", 50.0, 0.0, k=k, info=need),),
+                      (Vehicle("v", 0.0, 0.0, speed, bandwidth),), Sensor.SHANNON)
+    result = plan(mission, **FAST)
+    assert result.ok
+    points = result.paths["v"]
+    angles = np.unwrap(np.arctan2(points[1:, 1], points[1:, 0] - 50.0))
+    assert abs(angles[-1] - angles[0]) > 2 * np.pi  # it circled the target, not only passed
+
+
+def test_more_vehicles_than_targets():
+    """Idle vehicles stay at their start (time 0); the plan still verifies."""
+    mission = Mission((Target("t", 30.0, 0.0, k=2.0, info=1.0),),
+                      tuple(Vehicle(f"v{i}", 0.0, float(i), 1.0, 1.0) for i in range(3)))
+    result = plan(mission, **FAST)
+    assert result.ok and sum(1 for t in result.tours if t.target_ids) == 1
+
+
+def test_same_seed_and_budget_give_the_same_plan():
+    """Deterministic budget: identical tours twice."""
+    mission = _random_mission(7, Sensor.LOW_SNR, n=12, m=3)
+    first, second = plan(mission, **FAST), plan(mission, **FAST)
+    for a, b in zip(first.tours, second.tours, strict=True):
+        assert a.target_ids == b.target_ids and np.array_equal(a.points, b.points)

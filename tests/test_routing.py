@@ -1,0 +1,65 @@
+"""Min-max routing: OR-Tools with integer costs, free and fixed ends, the improvement phase."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tourplan.routing import RoutingProblem, improve_min_max, route_times, solve_routing
+
+
+def _matrix(points: np.ndarray) -> np.ndarray:
+    return np.hypot(*(points[:, None, :] - points[None, :, :]).transpose(2, 0, 1))
+
+
+def test_tiny_distances_still_route_optimally():
+    """Costs are scaled before rounding: a millimetre-scale square is toured optimally (a float
+    callback would round every arc to 0 and return an arbitrary order)."""
+    square = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=float) * 1e-3
+    problem = RoutingProblem(_matrix(square), (1, 2, 3), (0,), (0,), (1.0,))
+    routes = solve_routing(problem, iterations=20)
+    assert routes.makespan == pytest.approx(4e-3)
+    assert routes.stats["ortools"]["cost_unit_s"] > 0
+
+
+def test_free_end_stops_at_the_last_visit():
+    """A free-end route on a line from one end costs just the line's length."""
+    line = np.array([[0, 0], [3, 0], [1, 0], [2, 0]], dtype=float)
+    problem = RoutingProblem(_matrix(line), (1, 2, 3), (0,), (None,), (2.0,))
+    routes = solve_routing(problem, iterations=20)
+    assert routes.orders[0] == (2, 3, 1)
+    assert routes.makespan == pytest.approx(1.5)
+
+
+def test_makespan_splits_work_between_vehicles_by_speed():
+    """Two vehicles at the centre of two far groups take one group each; times use speeds."""
+    points = np.array([[0, 0], [0, 0], [100, 0], [101, 0], [-100, 0], [-101, 0]], dtype=float)
+    problem = RoutingProblem(_matrix(points), (2, 3, 4, 5), (0, 1), (None, None), (1.0, 2.0))
+    routes = solve_routing(problem, iterations=50)
+    assert sorted(len(o) for o in routes.orders) == [2, 2]
+    assert routes.makespan == pytest.approx(101.0)
+    assert np.allclose(routes.times, route_times(problem, routes.orders))
+
+
+def test_improvement_moves_visits_off_the_longest_route():
+    """Starting from everything on one vehicle, the improvement phase balances the routes."""
+    rng = np.random.default_rng(0)
+    points = np.vstack([[[0, 0], [0, 0]], rng.uniform(-10, 10, (12, 2))])
+    problem = RoutingProblem(_matrix(points), tuple(range(2, 14)), (0, 1), (0, 1), (1.0, 1.0))
+    lopsided = [list(range(2, 14)), []]
+    before = route_times(problem, lopsided).max()
+    orders, moves = improve_min_max(problem, lopsided, time_limit=5.0)
+    after = route_times(problem, orders).max()
+    assert moves > 0 and after < 0.8 * before
+    assert sorted(sum(orders, [])) == list(range(2, 14))
+
+
+def test_iterations_make_routing_repeatable():
+    """With a search budget instead of a clock, two runs give the same routes."""
+    rng = np.random.default_rng(1)
+    points = np.vstack([[[0, 0]] * 3, rng.uniform(0, 100, (30, 2))])
+    problem = RoutingProblem(_matrix(points), tuple(range(3, 33)), (0, 1, 2), (None,) * 3,
+                             (1.0, 1.5, 2.0))
+    first = solve_routing(problem, iterations=30, seed=3)
+    second = solve_routing(problem, iterations=30, seed=3)
+    assert first.orders == second.orders

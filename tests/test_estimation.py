@@ -88,7 +88,8 @@ def test_estimates_converge_and_are_reproducible():
     first, again = _track(0.5, seed=3), _track(0.5, seed=3)
     assert_allclose(first.mean, again.mean, rtol=0, atol=0)
     assert (first.variance[-1] < 0.1 * first.variance[0]).all()
-    assert np.abs(first.mean[-1, 1:] - TRUTH[1:]).max() < np.abs(first.mean[0, 1:] - TRUTH[1:]).max()
+    final, prior = (np.abs(first.mean[i, 1:] - TRUTH[1:]).max() for i in (-1, 0))
+    assert final < prior
 
 
 def test_bank_update_with_zero_information_changes_nothing():

@@ -11,6 +11,8 @@ import sys
 import traceback
 from collections.abc import Callable, Sequence
 
+import numpy as np
+
 from . import __version__
 from .errors import InfeasibleError, InputError, TourplanError
 from .mission import Sensor
@@ -75,6 +77,47 @@ def _plan_command(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _simulate_command(args: argparse.Namespace) -> int:
+    from rich.progress import Progress
+
+    from .report import table
+    from .simulate import simulate, simulation_json, write_simulation
+
+    mission = read_mission(args.targets, args.vehicles, args.sensor)
+    options = dict(runs=args.runs, seed=args.seed, time_limit=args.time_limit,
+                   iterations=args.iterations, dt=args.dt, closed_loop=not args.open_loop,
+                   noise_model=args.noise_model, confidence=args.confidence)
+    if args.quiet or args.runs == 1:
+        result = simulate(mission, **options)
+    else:
+        with Progress(transient=True) as bar:
+            task = bar.add_task("simulating", total=args.runs)
+            result = simulate(mission, **options, on_run=lambda _: bar.advance(task))
+    write_simulation(result, args.out, pictures=not args.no_picture)
+    if not args.quiet:
+        summary = simulation_json(result)
+        print(table(("target", "k_true", "k_est", "pos_err", "collected", "required",
+                     "satisfied"),
+                    [(t["id"], t["k_true"], t["k_est"],
+                      float(np.hypot(t["x_est"] - t["x_true"], t["y_est"] - t["y_true"])),
+                      t["collected"], t["required"], t["satisfied"])
+                     for t in summary["targets"]]))
+        times = summary["mission_time"]
+        print(f"{summary['runs']} run(s): success rate {100 * summary['success_rate']:.1f} %, "
+              f"t_f mean {times['mean']:.6g} s, p95 {times['p95']:.6g} s "
+              f"(planned {times['planned']:.6g} s)")
+        print(f"wrote {args.out}/simulation.json, estimates.csv"
+              + ("" if args.no_picture else ", estimates.png, paths.png, mission_times.png"))
+    return EXIT_OK
+
+
+def _confidence(text: str) -> float:
+    value = float(text)
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 1, got {text}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="tourplan", description="Time-optimal exploration tours for teams of "
                      "vehicles with range-based sensors.")
@@ -106,6 +149,34 @@ def build_parser() -> argparse.ArgumentParser:
     plan_parser.add_argument("--no-picture", action="store_true", help="skip plan.png")
     plan_parser.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     plan_parser.set_defaults(run=_plan_command)
+
+    simulate_parser = commands.add_parser(
+        "simulate", help="closed-loop exploration with noisy sensing and Kalman estimates")
+    _mission_arguments(simulate_parser)
+    simulate_parser.add_argument("--out", required=True, help="output folder")
+    simulate_parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    simulate_parser.add_argument("--runs", type=int, default=1,
+                                 help="Monte Carlo runs (default 1)")
+    simulate_parser.add_argument("--confidence", type=_confidence, default=None,
+                                 help="plan on conservative k and requirements so that every "
+                                 "target holds with this probability (e.g. 0.95)")
+    simulate_parser.add_argument("--open-loop", action="store_true",
+                                 help="fly the first plan as it is: no steering, no re-planning")
+    simulate_parser.add_argument("--noise-model", choices=["true", "estimated"], default="true",
+                                 help="R_v in the filters: at the true range and k (the paper) "
+                                 "or from the estimates")
+    simulate_parser.add_argument("--dt", type=_positive_float, default=None,
+                                 help="simulation step in seconds (default: a quarter of the "
+                                 "smallest approach radius over the top speed)")
+    simulate_parser.add_argument("--time-limit", type=_positive_float, default=2.0,
+                                 help="time limit of each (re-)plan in seconds (default 2)")
+    simulate_parser.add_argument("--iterations", type=int, default=200,
+                                 help="search budget of each (re-)plan (default 200; keeps "
+                                 "a seed reproducible)")
+    simulate_parser.add_argument("--no-picture", action="store_true", help="skip the plots")
+    simulate_parser.add_argument("-q", "--quiet", action="store_true",
+                                 help="no progress bar or summary")
+    simulate_parser.set_defaults(run=_simulate_command)
     return parser
 
 

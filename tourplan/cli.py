@@ -118,6 +118,40 @@ def _confidence(text: str) -> float:
     return value
 
 
+# --- batch (issue 8): tourplan batch MANIFEST --out DIR; the logic is in tourplan.batch ---
+def _batch_command(args: argparse.Namespace) -> int:
+    from rich.progress import Progress
+
+    from .batch import read_manifest, run
+    from .report import table
+
+    items = read_manifest(args.manifest)
+    options = dict(out=args.out, scheduler=args.scheduler, workers=args.workers,
+                   time_limit=args.time_limit, pictures=not args.no_picture)
+    try:
+        if args.quiet:
+            result = run(items, **options)
+        else:
+            with Progress(transient=True) as bar:
+                task = bar.add_task("missions", total=len(items))
+                result = run(items, **options, on_result=lambda _: bar.advance(task))
+    except KeyboardInterrupt:
+        print(f"tourplan: interrupted; finished missions are in {args.out}/results.csv "
+              "(run the same command again to resume)", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if not args.quiet:
+        failed = [r for r in result.rows if not r.ok]
+        if failed:
+            print(table(("mission", "status", "reason"),
+                        [(r.name, r.status, r.error) for r in failed]))
+        counts = ", ".join(f"{n} {s}" for s, n in result.counts().items())
+        print(f"{len(result.rows)} missions: {counts} ({result.skipped} already done, "
+              "skipped)")
+        print(f"wrote {args.out}/results.csv, summary.png and one folder per mission")
+    return EXIT_OK if result.ok else EXIT_UNSATISFIED
+# --- end batch ---
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="tourplan", description="Time-optimal exploration tours for teams of "
                      "vehicles with range-based sensors.")
@@ -177,6 +211,29 @@ def build_parser() -> argparse.ArgumentParser:
     simulate_parser.add_argument("-q", "--quiet", action="store_true",
                                  help="no progress bar or summary")
     simulate_parser.set_defaults(run=_simulate_command)
+
+    # --- batch (issue 8) ---
+    batch_parser = commands.add_parser(
+        "batch", help="plan or simulate many missions on a Dask cluster (local by default)")
+    batch_parser.add_argument("manifest", help="CSV: name,targets,vehicles[,sensor,seed,"
+                              "time_limit,kind,iterations,runs]; paths relative to it")
+    batch_parser.add_argument("--out", required=True, help="output folder (results.csv, "
+                              "summary.png, one folder per mission)")
+    batch_parser.add_argument("--scheduler", default=None,
+                              help="address of a running Dask scheduler, e.g. "
+                              "tcp://10.0.0.5:8786 (default: start a local cluster)")
+    batch_parser.add_argument("--workers", type=int, default=None,
+                              help="worker processes of the local cluster (default: one per "
+                              "core)")
+    batch_parser.add_argument("--time-limit", type=_positive_float, default=None,
+                              help="search time in seconds of missions whose row gives none "
+                              "(default 10 for plan, 2 per re-plan for simulate)")
+    batch_parser.add_argument("--no-picture", action="store_true",
+                              help="skip each mission's pictures (summary.png is made)")
+    batch_parser.add_argument("-q", "--quiet", action="store_true",
+                              help="no progress bar or summary")
+    batch_parser.set_defaults(run=_batch_command)
+    # --- end batch ---
     return parser
 
 

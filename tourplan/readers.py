@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,8 +37,13 @@ VEHICLE_COLUMNS = ("id", "x", "y", "speed", "bandwidth", "heading", "turn_radius
 VEHICLE_REQUIRED = ("id", "x", "y", "speed", "bandwidth")
 WAYPOINT_COLUMNS = ("vehicle", "seq", "x", "y", "t")
 WAYPOINT_REQUIRED = ("vehicle", "seq", "x", "y")
-# Larger files are refused before they are read: far beyond any real mission.
-MAX_FILE_BYTES = 512 * 1024 * 1024
+# Larger files are refused before they are read: far beyond any real mission (about three
+# million targets), and small enough to hold in memory while parsing.
+MAX_FILE_BYTES = 128 * 1024 * 1024
+# Coordinates (metres) and visibilities k (metres) outside these ranges are refused: they are
+# unit mistakes, and k^4 / r^4 would leave float64's range (1e-308 .. 1e308) in the verifier.
+MAX_COORDINATE = 1e12
+K_RANGE = (1e-12, 1e12)
 
 
 def read_text(path: str | Path) -> str:
@@ -49,7 +55,11 @@ def read_text(path: str | Path) -> str:
             raise InputError("is a directory, not a CSV file", file=name)
         if path.stat().st_size > MAX_FILE_BYTES:
             raise InputError(f"file is larger than {MAX_FILE_BYTES // 2**20} MiB", file=name)
-        data = path.read_bytes()
+        # Read at most one byte past the limit: a pipe or a device has no size to check first.
+        with path.open("rb") as stream:
+            data = stream.read(MAX_FILE_BYTES + 1)
+        if len(data) > MAX_FILE_BYTES:
+            raise InputError(f"file is larger than {MAX_FILE_BYTES // 2**20} MiB", file=name)
     except FileNotFoundError:
         raise InputError("file does not exist", file=name) from None
     except PermissionError:
@@ -70,40 +80,93 @@ class _Row:
     cells: dict[str, str]
 
 
+# A physical line ends at \r\n, \n or \r, as for the csv module (str.splitlines would also
+# split at form feeds, \x1c-\x1e, \x85 and \u2028/\u2029, which are ordinary characters here).
+_LINE = re.compile(r"[^\r\n]*(?:\r\n|\r|\n)|[^\r\n]+\Z")
+# A number as a person or a spreadsheet writes it: ASCII decimal, optional exponent. float()
+# alone would also take "1_000" and non-ASCII digits, which are more likely typos than numbers.
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?:inf|infinity|nan)",
+                     re.IGNORECASE | re.ASCII)
+
+
+class _RecordStart:
+    """Whether the csv reader is about to start a new record (not inside a quoted field)."""
+
+    def __init__(self) -> None:
+        self.value = True
+        self.line = 0  # the physical line on which the current record began
+
+
+def _physical_lines(text: str, start: _RecordStart) -> Iterator[str]:
+    """The text's lines for csv.reader; a comment line becomes an empty line (so that line
+    numbers stay the file's), but only where a record starts: a '#' at the start of a line
+    inside a quoted, multi-line field is data."""
+    for number, match in enumerate(_LINE.finditer(text), start=1):
+        line = match.group()
+        at_start, start.value = start.value, False
+        if at_start:
+            start.line = number
+        yield "\n" if at_start and line.lstrip().startswith("#") else line
+
+
 def _rows(text: str, file: str, known: tuple[str, ...], required: tuple[str, ...]
           ) -> Iterator[_Row]:
-    """Records of a CSV text as {column: cell}, with their line numbers; checks the header."""
+    """Records of a CSV text as {column: cell}, with their line numbers; checks the header.
+
+    Reads what spreadsheets write: a BOM, CRLF or CR line ends, quoted fields with commas,
+    quotes and line breaks, and empty columns at the right of the sheet (an empty header
+    cell with only empty cells below it, at the end of the header)."""
+    text = text.removeprefix("\ufeff")
     if "\x00" in text:
-        line = text[: text.index("\x00")].count("\n") + 1
+        line = _line_of(text, text.index("\x00"))
         raise InputError("file contains a NUL byte (binary data?)", file=file, line=line)
-    # Comment lines become empty lines, so that the reader's line numbers stay the file's.
-    lines = ["\n" if line.lstrip().startswith("#") else line
-             for line in text.splitlines(keepends=True)]
-    reader = csv.reader(lines, strict=True)
+    start = _RecordStart()
+    reader = csv.reader(_physical_lines(text, start), strict=True, skipinitialspace=True)
     header: list[str] | None = None
     header_line = 0
     try:
         for record in reader:
+            start.value = True
             if not record or all(not cell.strip() for cell in record):
                 continue
+            line = reader.line_num - sum(_line_breaks(cell) for cell in record)
             if header is None:
-                header_line = reader.line_num
+                header_line = line
                 header = [cell.strip() for cell in record]
+                while len(header) > 1 and not header[-1]:
+                    header.pop()
                 _check_header(header, file, header_line, known, required)
                 continue
-            line = reader.line_num - sum(cell.count("\n") for cell in record)
             if len(record) != len(header):
-                raise InputError(f"row has {len(record)} fields, the header has {len(header)}",
-                                 file=file, line=line)
+                if len(record) < len(header) or any(cell.strip()
+                                                    for cell in record[len(header):]):
+                    raise InputError(f"row has {len(record)} fields, the header has "
+                                     f"{len(header)}", file=file, line=line)
+                record = record[: len(header)]
             if [cell.strip() for cell in record] == header:
                 raise InputError("the header is repeated inside the file", file=file, line=line)
             yield _Row(line, {name: cell.strip() for name, cell in zip(header, record,
                                                                         strict=True)
                               if not name.startswith("_")})
     except csv.Error as error:
-        raise InputError(f"malformed CSV ({error})", file=file, line=reader.line_num) from None
+        problem = str(error)
+        if "field limit" in problem:
+            problem = f"a field is longer than {csv.field_size_limit()} characters"
+        elif "unexpected end of data" in problem:
+            problem = "a quoted field is opened on this line and never closed"
+        raise InputError(f"malformed CSV ({problem})", file=file, line=start.line) from None
     if header is None:
         raise InputError("file is empty (no header row)", file=file)
+
+
+def _line_breaks(cell: str) -> int:
+    """Line breaks inside a (quoted) cell: \r\n, \n and \r each count once."""
+    return cell.count("\n") + cell.count("\r") - cell.count("\r\n")
+
+
+def _line_of(text: str, index: int) -> int:
+    """The 1-based line of a character offset."""
+    return _line_breaks(text[:index]) + 1
 
 
 def _check_header(header: list[str], file: str, line: int, known: tuple[str, ...],
@@ -149,10 +212,9 @@ class _Cells:
             if optional:
                 return None
             raise self.error("empty value where a number is required", name)
-        try:
-            value = float(raw)
-        except ValueError:
-            raise self.error(f"{raw!r} is not a number", name) from None
+        if not _NUMBER.fullmatch(raw):
+            raise self.error(f"{raw!r} is not a number", name)
+        value = float(raw)
         if not math.isfinite(value):
             raise self.error(f"{raw!r} is not a finite number", name)
         if check is not None and not check(value):
@@ -162,6 +224,20 @@ class _Cells:
 
 def _positive(cells: _Cells, name: str, optional: bool = False) -> float | None:
     return cells.number(name, optional=optional, check=lambda v: v > 0, rule="> 0")
+
+
+def _coordinate(cells: _Cells, name: str, optional: bool = False) -> float | None:
+    return cells.number(name, optional=optional, check=lambda v: abs(v) <= MAX_COORDINATE,
+                        rule=f"within +-{MAX_COORDINATE:g} m (is the unit right?)")
+
+
+def _visibility(cells: _Cells, name: str, optional: bool = False) -> float | None:
+    low, high = K_RANGE
+    value = _positive(cells, name, optional)
+    if value is not None and not low <= value <= high:
+        raise cells.error(f"{cells.row.cells[name]!r} must be between {low:g} and {high:g} m "
+                          "(is the unit right?)", name)
+    return value
 
 
 def _non_negative(cells: _Cells, name: str) -> float:
@@ -201,19 +277,22 @@ def parse_targets(text: str, file: str = "<targets>") -> list[Target]:
             if not p_final < p0:
                 raise cells.error(f"p_final must be < p0 (got p_final={p_final:g}, p0={p0:g})",
                                   "p_final")
+            if not math.isfinite(1.0 / p_final):
+                raise cells.error(f"p_final = {p_final:g} is too small: 1/p_final overflows",
+                                  "p_final")
         extra = dict(
             sigma_pos=_non_negative(cells, "sigma_pos"),
             sigma_k=_non_negative(cells, "sigma_k"),
             q_k=_non_negative(cells, "q_k"),
-            true_x=cells.number("true_x", optional=True),
-            true_y=cells.number("true_y", optional=True),
-            true_k=_positive(cells, "true_k", optional=True),
+            true_x=_coordinate(cells, "true_x", optional=True),
+            true_y=_coordinate(cells, "true_y", optional=True),
+            true_k=_visibility(cells, "true_k", optional=True),
         )
         if (extra["true_x"] is None) != (extra["true_y"] is None):
             raise cells.error("give both true_x and true_y, or neither",
                               "true_y" if extra["true_y"] is None else "true_x")
-        ident, x, y = cells.text("id"), cells.number("x"), cells.number("y")
-        k = _positive(cells, "k")
+        ident, x, y = cells.text("id"), _coordinate(cells, "x"), _coordinate(cells, "y")
+        k = _visibility(cells, "k")
         try:
             if info is not None:
                 target = Target(ident, x, y, k, info, **extra)
@@ -236,18 +315,23 @@ def parse_vehicles(text: str, file: str = "<vehicles>") -> list[Vehicle]:
     vehicles, rows = [], []
     for row in _rows(text, file, VEHICLE_COLUMNS, VEHICLE_REQUIRED):
         cells = _Cells(row, file)
-        end_x = cells.number("end_x", optional=True)
-        end_y = cells.number("end_y", optional=True)
+        end_x = _coordinate(cells, "end_x", optional=True)
+        end_y = _coordinate(cells, "end_y", optional=True)
         if (end_x is None) != (end_y is None):
             raise cells.error("give both end_x and end_y, or neither",
                               "end_y" if end_y is None else "end_x")
-        vehicles.append(Vehicle(
-            cells.text("id"), cells.number("x"), cells.number("y"),
-            speed=_positive(cells, "speed"), bandwidth=_positive(cells, "bandwidth"),
-            heading=cells.number("heading", optional=True),
-            turn_radius=_non_negative(cells, "turn_radius"),
-            end=None if end_x is None else (end_x, end_y),
-        ))
+        ident, x, y = cells.text("id"), _coordinate(cells, "x"), _coordinate(cells, "y")
+        try:
+            vehicle = Vehicle(
+                ident, x, y, speed=_positive(cells, "speed"),
+                bandwidth=_positive(cells, "bandwidth"),
+                heading=cells.number("heading", optional=True),
+                turn_radius=_non_negative(cells, "turn_radius"),
+                end=None if end_x is None else (end_x, end_y),
+            )
+        except InputError as error:
+            raise error.located(file=file, line=row.line) from None
+        vehicles.append(vehicle)
         rows.append(row)
     if not vehicles:
         raise _no_rows(file)
@@ -271,7 +355,7 @@ def parse_waypoints(text: str, mission: Mission, file: str = "<waypoints>"
         seq = cells.number("seq", check=lambda v: v >= 0 and v == int(v),
                            rule="a whole number >= 0")
         by_vehicle.setdefault(vehicle, []).append(
-            (int(seq), cells.number("x"), cells.number("y"),
+            (int(seq), _coordinate(cells, "x"), _coordinate(cells, "y"),
              cells.number("t", optional=True, check=lambda v: v >= 0, rule=">= 0"), row.line))
     if not by_vehicle:
         raise _no_rows(file)

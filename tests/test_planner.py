@@ -75,7 +75,7 @@ def test_proposition_2_mission_time_falls_with_visibility():
     rng = np.random.default_rng(2)
     base = [(x, y) for x, y in rng.uniform(20, 100, (5, 2))]
     times = []
-    for k in (1.0, 4.0, 16.0, 64.0):
+    for k in (1.0, 4.0, 16.0, 64.0, 256.0):
         targets = tuple(Target(f"t{i}", x, y, k=k, info=1.0) for i, (x, y) in enumerate(base))
         result = plan(Mission(targets, (Vehicle("v", 0, 0, 1.0, 1.0),)), **FAST)
         assert result.ok

@@ -21,12 +21,13 @@ from contextlib import nullcontext
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 from .errors import InfeasibleError
 from .geometry import visibility_disks
 from .mission import Mission, Sensor
 from .refine import shortest_through_disks, tour_path
-from .routing import RoutingProblem, solve_routing
+from .routing import RoutingProblem, Routes, improve_min_max, route_times, solve_routing
 from .sensing import approach_radius, rate
 from .tours import Plan, Tour
 from .verify import Verification, verify
@@ -41,6 +42,9 @@ log = logging.getLogger("tourplan")
 DEFAULT_LOITER_FRACTION = 0.5
 _MAX_REPAIRS = 40
 _SHRINK_FLOOR = 1e-3  # a disk shrunk below this fraction of its pass radius becomes a loiter
+# Above this many targets a multi-vehicle OR-Tools model is too slow even for a first solution
+# (measured: 30-45 s for 2,000 targets and 10 vehicles), so routing is decomposed.
+_DECOMPOSE_ABOVE = 400
 
 
 @dataclass
@@ -70,8 +74,7 @@ def plan(mission: Mission, *, time_limit: float = 10.0, iterations: int | None =
         state = _initial_state(mission, disks.radii, loiter_radius)
         reporter("routing")
         problem = _routing_problem(mission, state)
-        routes = solve_routing(problem, time_limit=time_limit, iterations=iterations, seed=seed,
-                               on_progress=None)
+        routes = _route(problem, time_limit=time_limit, iterations=iterations, seed=seed)
         orders = [list(o) for o in routes.orders]
         _use_approach_radii(mission, orders, state)
         reporter("refining and verifying")
@@ -169,6 +172,56 @@ def _routing_problem(mission: Mission, state: _State) -> RoutingProblem:
         end_nodes[i] = n + m + slot
     return RoutingProblem(distances, tuple(range(n)), tuple(range(n, n + m)), tuple(end_nodes),
                           tuple(v.speed for v in mission.vehicles), service)
+
+
+def _route(problem: RoutingProblem, *, time_limit: float, iterations: int | None,
+           seed: int) -> Routes:
+    """Min-max routes; large fleets' problems are decomposed (route first, cluster second):
+    one giant tour by OR-Tools, cut into pieces of equal time for the vehicles' speeds, each
+    piece given to the vehicle whose start is nearest (an assignment problem) and routed alone
+    by OR-Tools, then the pieces balanced by the min-max improvement phase."""
+    m = problem.num_vehicles
+    if len(problem.visits) <= _DECOMPOSE_ABOVE or m == 1:
+        return solve_routing(problem, time_limit=time_limit, iterations=iterations, seed=seed)
+    started = time.perf_counter()
+    visits = np.asarray(problem.visits)
+    giant = _solve_alone(problem, visits, 0, None, 1.0, 0.3 * time_limit, iterations, seed,
+                         improve=False)
+    service = problem.service if problem.service is not None else np.zeros(len(problem.distances))
+    steps = np.r_[0.0, problem.distances[giant[:-1], giant[1:]]] + service[giant]
+    share = np.cumsum(np.asarray(problem.speeds) / sum(problem.speeds))[:-1]
+    pieces = np.split(giant, np.searchsorted(np.cumsum(steps) / steps.sum(), share))
+    cost = np.array([[min(problem.distances[start, p[0]], problem.distances[start, p[-1]])
+                      / speed if len(p) else 0.0 for p in pieces]
+                     for start, speed in zip(problem.starts, problem.speeds, strict=True)])
+    orders: list[list[int]] = [[] for _ in range(m)]
+    for v, piece in zip(*linear_sum_assignment(cost), strict=True):
+        if len(pieces[piece]):
+            orders[v] = _solve_alone(problem, pieces[piece], v, problem.ends[v],
+                                     problem.speeds[v], 0.4 * time_limit / m, iterations, seed,
+                                     improve=True).tolist()
+    remaining = max(0.0, time_limit - (time.perf_counter() - started))
+    orders, moves = improve_min_max(problem, orders, time_limit=remaining,
+                                    max_moves=None if iterations is None else 50 * iterations)
+    times = route_times(problem, orders)
+    stats = {"decomposed": True, "improvement_moves": moves, "makespan": float(times.max()),
+             "wall_s": time.perf_counter() - started}
+    return Routes(tuple(tuple(o) for o in orders), times, stats)
+
+
+def _solve_alone(problem: RoutingProblem, visits: np.ndarray, vehicle: int, end: int | None,
+                 speed: float, time_limit: float, iterations: int | None, seed: int, *,
+                 improve: bool) -> np.ndarray:
+    """One vehicle's route over some visits, on the sub-matrix of just those nodes (OR-Tools
+    is much slower with thousands of optional nodes); returns the visits in order."""
+    nodes = np.r_[visits, problem.starts[vehicle], [] if end is None else [end]].astype(int)
+    service = None if problem.service is None else problem.service[nodes]
+    sub = RoutingProblem(problem.distances[np.ix_(nodes, nodes)], tuple(range(len(visits))),
+                         (len(visits),), (None if end is None else len(visits) + 1,), (speed,),
+                         service)
+    routes = solve_routing(sub, time_limit=time_limit, iterations=iterations, seed=seed,
+                           improve=improve)
+    return nodes[list(routes.orders[0])]
 
 
 def _use_approach_radii(mission: Mission, orders: list[list[int]], state: _State) -> None:

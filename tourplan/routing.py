@@ -17,14 +17,19 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
-__all__ = ["RoutingProblem", "Routes", "solve_routing", "route_times"]
+__all__ = ["RoutingProblem", "Routes", "solve_routing", "route_times", "improve_min_max"]
 
 log = logging.getLogger("tourplan")
 
 _COST_RESOLUTION = 1_000_000  # integer units of the longest arc
 _SPAN_COEFFICIENT = 100  # makespan weight against the sum of times (OR-Tools' min-max recipe)
+_SEARCH_SHARE = 0.3  # share of the time limit for OR-Tools when our improvement phase follows
+_MAX_COMPILED_ROUTE = 5000  # longer routes use the numpy fallback (a dense L x L local matrix)
+_SEED_MIX = 0x9E3779B97F4A7C15
+_THRESHOLD = 0.01  # record-to-record acceptance: makespan up to 1 % worse, falling to 0
 
 
 @dataclass(frozen=True)
@@ -88,8 +93,9 @@ def solve_routing(problem: RoutingProblem, *, time_limit: float = 10.0,
     """Routes minimising the makespan.
 
     OR-Tools (parallel cheapest insertion, then guided local search with a span cost) gets
-    most of the time limit; the rest goes to `improve_min_max`, which moves and swaps visits
-    between the longest route and the others and re-optimises each changed route alone.
+    30 % of the time limit for a good start; the rest goes to `improve_min_max` (iterated
+    local search for one vehicle, ruin-and-recreate on the makespan for several), which may
+    stop early once its rounds stop paying.
     With `iterations`, both phases run a fixed budget instead of a clock (OR-Tools' solution
     limit and a move count), so the result is repeatable exactly; a time limit alone is not.
     """
@@ -97,7 +103,7 @@ def solve_routing(problem: RoutingProblem, *, time_limit: float = 10.0,
     if not problem.visits:
         orders = tuple(() for _ in problem.starts)
         return Routes(orders, route_times(problem, orders), {"solver": "none"})
-    search_share = 0.7 if improve else 1.0
+    search_share = _SEARCH_SHARE if improve else 1.0
     orders, ortools_stats = _ortools_routes(problem, time_limit * search_share, iterations)
     stats = {"ortools": ortools_stats,
              "ortools_makespan": float(route_times(problem, orders).max())}
@@ -106,7 +112,8 @@ def solve_routing(problem: RoutingProblem, *, time_limit: float = 10.0,
     if improve:
         remaining = max(0.0, time_limit - (time.perf_counter() - started))
         orders, moves = improve_min_max(problem, orders, time_limit=remaining,
-                                        max_moves=None if iterations is None else 50 * iterations)
+                                        max_moves=None if iterations is None else 50 * iterations,
+                                        seed=seed)
         stats["improvement_moves"] = moves
     times = route_times(problem, orders)
     stats["makespan"] = float(times.max())
@@ -146,18 +153,22 @@ def _ortools_routes(problem: RoutingProblem, time_limit: float,
     transit_per_vehicle = [transits[float(s)] for s in speeds]
     for v, transit in enumerate(transit_per_vehicle):
         routing.SetArcCostEvaluatorOfVehicle(transit, v)
-    horizon = int(np.rint(metres.sum(axis=1).max() / speeds.min() / unit)) * 2 + 1
-    routing.AddDimensionWithVehicleTransits(transit_per_vehicle, 0, min(horizon, 2**62), True,
-                                            "time")
-    routing.GetDimensionOrDie("time").SetGlobalSpanCostCoefficient(_SPAN_COEFFICIENT)
+    if m > 1:  # one vehicle: the arc costs are the objective; a time dimension only slows it
+        horizon = int(np.rint(metres.sum(axis=1).max() / speeds.min() / unit)) * 2 + 1
+        routing.AddDimensionWithVehicleTransits(transit_per_vehicle, 0, min(horizon, 2**62),
+                                                True, "time")
+        routing.GetDimensionOrDie("time").SetGlobalSpanCostCoefficient(_SPAN_COEFFICIENT)
     visit_set = set(problem.visits)
     for node in range(n):  # nodes that are neither visits nor anyone's start/end are skipped
         if node not in visit_set and node not in starts and node not in ends:
             routing.AddDisjunction([manager.NodeToIndex(node)], 0)
 
     parameters = pywrapcp.DefaultRoutingSearchParameters()
+    # Parallel cheapest insertion spreads visits over vehicles (path-cheapest-arc would put
+    # them all on one); for one vehicle path-cheapest-arc is far faster (0.2 s at 2,000 nodes).
     parameters.first_solution_strategy = (
-        routing_enums_pb2.FirstSolutionStrategy.PARALLEL_CHEAPEST_INSERTION)
+        routing_enums_pb2.FirstSolutionStrategy.PARALLEL_CHEAPEST_INSERTION if m > 1
+        else routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC)
     parameters.local_search_metaheuristic = (
         routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH)
     parameters.time_limit.FromMilliseconds(max(1, int(time_limit * 1000)))
@@ -251,9 +262,10 @@ def _or_opt_pass(d: np.ndarray, path: np.ndarray) -> np.ndarray | None:
     return best_path
 
 
-def optimise_route(paths: _Paths, v: int, order: Sequence[int], *,
-                   max_passes: int = 10_000) -> list[int]:
-    """2-opt and Or-opt on one route until neither shortens it (start and end stay put)."""
+def optimise_route_numpy(paths: _Paths, v: int, order: Sequence[int], *,
+                         max_passes: int = 10_000) -> list[int]:
+    """2-opt and Or-opt on one route by dense numpy passes: the fallback for routes too long
+    for a dense local matrix in the compiled search."""
     path = paths.nodes(v, order)
     for _ in range(max_passes):
         if _two_opt_pass(paths.d, path):
@@ -294,18 +306,408 @@ def _best_transfer(paths: _Paths, times: np.ndarray, orders: list[list[int]], lo
     return best
 
 
+# --- single-route search (compiled) ----------------------------------------------------------
+# A route is a path over local indices 0..L-1 whose first and last entries stay put (start and
+# end; a closed tour's depot appears as two local nodes at distance 0). 2-opt and Or-opt moves
+# are looked up through K-nearest-neighbour lists, with a work stack of "dirty" nodes
+# (don't-look bits), and iterated local search kicks the path with local double bridges. The
+# random numbers come from an explicit xorshift state, so a seed gives one result.
+
+_NEIGHBOURS = 10
+_KICK_WINDOW = 30
+
+
+@njit(cache=True)
+def _xorshift(state: np.ndarray) -> int:
+    x = state[0]
+    x ^= x << np.uint64(13)
+    x ^= x >> np.uint64(7)
+    x ^= x << np.uint64(17)
+    state[0] = x
+    return int(x >> np.uint64(1))
+
+
+@njit(cache=True)
+def _reverse(path: np.ndarray, pos: np.ndarray, i: int, j: int) -> None:
+    while i < j:
+        a, b = path[i], path[j]
+        path[i], path[j] = b, a
+        pos[b], pos[a] = i, j
+        i += 1
+        j -= 1
+
+
+@njit(cache=True)
+def _push(stack: np.ndarray, flags: np.ndarray, top: int, node: int) -> int:
+    if not flags[node]:
+        flags[node] = True
+        stack[top] = node
+        top += 1
+    return top
+
+
+@njit(cache=True)
+def _move_segment(path: np.ndarray, pos: np.ndarray, i: int, s: int, e: int,
+                  reverse: bool, buffer: np.ndarray) -> None:
+    """Move path[i:i+s] between positions e and e+1 (e outside [i-1, i+s-1])."""
+    for t in range(s):
+        buffer[t] = path[i + s - 1 - t] if reverse else path[i + t]
+    if e < i:
+        for t in range(i - 1, e, -1):  # shift path[e+1 .. i-1] right by s
+            path[t + s] = path[t]
+            pos[path[t + s]] = t + s
+        for t in range(s):
+            path[e + 1 + t] = buffer[t]
+            pos[buffer[t]] = e + 1 + t
+    else:
+        for t in range(i + s, e + 1):  # shift path[i+s .. e] left by s
+            path[t - s] = path[t]
+            pos[path[t - s]] = t - s
+        for t in range(s):
+            path[e - s + 1 + t] = buffer[t]
+            pos[buffer[t]] = e - s + 1 + t
+
+
+@njit(cache=True)
+def _local_search(d: np.ndarray, neigh: np.ndarray, path: np.ndarray, pos: np.ndarray,
+                  stack: np.ndarray, flags: np.ndarray, top: int) -> None:
+    """2-opt (both directions) and Or-opt (runs of 1-3, either way round) until no move
+    on a dirty node shortens the path; a moved edge's ends become dirty again."""
+    size = path.shape[0]
+    width = neigh.shape[1]
+    eps = 1e-10
+    buffer = np.empty(3, dtype=np.int64)
+    while top > 0:
+        top -= 1
+        a = stack[top]
+        flags[a] = False
+        i = pos[a]
+        moved = False
+        # 2-opt with a's successor edge: new edges (a, c) and (b, succ c).
+        if i < size - 1:
+            b = path[i + 1]
+            dab = d[a, b]
+            for k in range(width):
+                c = neigh[a, k]
+                dac = d[a, c]
+                if dac >= dab - eps:
+                    break
+                j = pos[c]
+                if j >= size - 1 or j == i or j == i + 1 or j + 1 == i:
+                    continue
+                cn = path[j + 1]
+                if dac + d[b, cn] - dab - d[c, cn] < -eps:
+                    if i < j:
+                        _reverse(path, pos, i + 1, j)
+                    else:
+                        _reverse(path, pos, j + 1, i)
+                    for x in (a, b, c, cn):
+                        top = _push(stack, flags, top, x)
+                    moved = True
+                    break
+        # 2-opt with a's predecessor edge: new edges (a, c) and (b, pred c).
+        if not moved and i > 0:
+            b = path[i - 1]
+            dab = d[a, b]
+            for k in range(width):
+                c = neigh[a, k]
+                dac = d[a, c]
+                if dac >= dab - eps:
+                    break
+                j = pos[c]
+                if j <= 0 or j == i or j == i - 1 or j - 1 == i:
+                    continue
+                cp = path[j - 1]
+                if dac + d[b, cp] - dab - d[c, cp] < -eps:
+                    if j > i:
+                        _reverse(path, pos, i, j - 1)
+                    else:
+                        _reverse(path, pos, j, i - 1)
+                    for x in (a, b, c, cp):
+                        top = _push(stack, flags, top, x)
+                    moved = True
+                    break
+        # Or-opt: the run path[i : i+s] moved (maybe reversed) onto an edge near its ends.
+        if not moved and 0 < i:
+            for s in range(1, 4):
+                if i + s > size - 1:
+                    break
+                first, last = path[i], path[i + s - 1]
+                prev, nxt = path[i - 1], path[i + s]
+                removal = d[prev, first] + d[last, nxt] - d[prev, nxt]
+                if removal <= eps:
+                    continue
+                best, best_e, best_rev = eps, -1, False
+                for side in range(2):
+                    end = first if side == 0 else last
+                    for k in range(width):
+                        c = neigh[end, k]
+                        if d[end, c] >= removal:
+                            break
+                        j = pos[c]
+                        if i <= j <= i + s - 1:
+                            continue
+                        for e in (j - 1, j):  # edges (path[e], path[e+1]) at c
+                            if e < 0 or e >= size - 1 or (i - 1 <= e <= i + s - 1):
+                                continue
+                            u, v = path[e], path[e + 1]
+                            base = d[u, v]
+                            forward = d[u, first] + d[last, v] - base
+                            backward = d[u, last] + d[first, v] - base
+                            if removal - forward > best:
+                                best, best_e, best_rev = removal - forward, e, False
+                            if removal - backward > best:
+                                best, best_e, best_rev = removal - backward, e, True
+                if best_e >= 0:
+                    u, v = path[best_e], path[best_e + 1]
+                    _move_segment(path, pos, i, s, best_e, best_rev, buffer)
+                    for x in (prev, nxt, first, last, u, v):
+                        top = _push(stack, flags, top, x)
+                    moved = True
+                    break
+        if moved:
+            top = _push(stack, flags, top, a)
+
+
+@njit(cache=True)
+def _path_length(d: np.ndarray, path: np.ndarray) -> float:
+    total = 0.0
+    for t in range(path.shape[0] - 1):
+        total += d[path[t], path[t + 1]]
+    return total
+
+
+@njit(cache=True)
+def _iterated_local_search(d: np.ndarray, neigh: np.ndarray, path: np.ndarray,
+                           kicks: int, stall_limit: int, state: np.ndarray) -> tuple[float, int]:
+    """Local search, then `kicks` rounds of: a random double bridge inside a window of the
+    path, local search from the dirty ends, keep the result unless it is longer. Stops early
+    after `stall_limit` rounds without a strict improvement. Returns (length, rounds)."""
+    size = path.shape[0]
+    pos = np.empty(size, dtype=np.int64)
+    for t in range(size):
+        pos[path[t]] = t
+    stack = np.empty(size, dtype=np.int64)
+    flags = np.zeros(size, dtype=np.bool_)
+    top = 0
+    for t in range(size):
+        top = _push(stack, flags, top, path[t])
+    _local_search(d, neigh, path, pos, stack, flags, top)
+    current = _path_length(d, path)
+    if size < 8:
+        return current, 0
+    backup = path.copy()
+    segment = np.empty(size, dtype=np.int64)
+    stall = 0
+    rounds = 0
+    while rounds < kicks:
+        rounds += 1
+        backup[:] = path
+        p1 = _xorshift(state) % (size - 4)  # cut after p1, p2, p3 with p3 <= size - 2
+        window = min(size - 2 - p1, _KICK_WINDOW)
+        if window < 2:
+            continue
+        p2 = p1 + 1 + _xorshift(state) % (window - 1)
+        p3 = p2 + 1 + _xorshift(state) % (p1 + window - p2)
+        count = 0
+        for t in range(p2 + 1, p3 + 1):  # A B C D -> A C B D
+            segment[count] = path[t]
+            count += 1
+        for t in range(p1 + 1, p2 + 1):
+            segment[count] = path[t]
+            count += 1
+        for t in range(count):
+            path[p1 + 1 + t] = segment[t]
+            pos[segment[t]] = p1 + 1 + t
+        top = 0
+        for t in (p1, p1 + 1, p2, p2 + 1, p3, p3 + 1, p1 + p3 - p2, p1 + p3 - p2 + 1):
+            top = _push(stack, flags, top, path[t])
+        _local_search(d, neigh, path, pos, stack, flags, top)
+        length = _path_length(d, path)
+        if length < current - 1e-9 * (1.0 + current):
+            current = length
+            stall = 0
+        else:
+            stall += 1
+            if length <= current:
+                current = length
+            else:
+                path[:] = backup
+                for t in range(size):
+                    pos[path[t]] = t
+            if stall >= stall_limit:
+                break
+    return current, rounds
+
+
+def _route_search(paths: _Paths, v: int, order: Sequence[int], kicks: int, stall: int,
+                  state: np.ndarray) -> list[int]:
+    """One route re-ordered by the compiled search (its start and end stay put)."""
+    nodes = paths.nodes(v, order)
+    if len(nodes) <= 3 or len(nodes) > _MAX_COMPILED_ROUTE:
+        return list(order) if len(nodes) <= 3 else optimise_route_numpy(paths, v, order)
+    d = paths.d[np.ix_(nodes, nodes)]
+    masked = d + np.diag(np.full(len(nodes), np.inf))
+    width = min(_NEIGHBOURS, len(nodes) - 1)
+    neigh = np.argsort(masked, axis=1, kind="stable")[:, :width].astype(np.int64)
+    path = np.arange(len(nodes), dtype=np.int64)
+    _iterated_local_search(d, neigh, path, kicks, stall, state)
+    return [int(x) for x in nodes[path[1:-1]]]
+
+
+def optimise_route(paths: _Paths, v: int, order: Sequence[int]) -> list[int]:
+    """2-opt and Or-opt on one route until neither shortens it (start and end stay put)."""
+    return _route_search(paths, v, order, 0, 1, np.array([_SEED_MIX], dtype=np.uint64))
+
+
+def _seed_state(seed: int) -> np.ndarray:
+    return np.array([(_SEED_MIX ^ (seed * 0x2545F4914F6CDD1D)) % 2**64 or 1], dtype=np.uint64)
+
+
+def _key(times: np.ndarray) -> tuple[float, float]:
+    return float(times.max()), float(times.sum())
+
+
+class _Search:
+    """Ruin-and-recreate for the makespan: remove a few visits that lie close together,
+    re-insert each where it least raises the makespan (then where it adds least time), re-run
+    the route search on the changed routes, and accept by record-to-record travel on
+    (makespan, total time); the best solution seen is kept."""
+
+    def __init__(self, problem: RoutingProblem, paths: _Paths, orders: list[list[int]],
+                 state: np.ndarray) -> None:
+        self.problem, self.paths, self.state = problem, paths, state
+        self.speeds = np.asarray(problem.speeds, dtype=float)
+        self.orders = orders
+        self.times = np.array([paths.time(v, o) for v, o in enumerate(orders)])
+        visits = np.asarray(problem.visits)
+        self.visits = visits
+        sub = paths.d[np.ix_(visits, visits)]
+        width = min(len(visits), 25)
+        self.near = visits[np.argsort(sub, axis=1, kind="stable")[:, :width]]
+        self.index = {int(x): i for i, x in enumerate(visits)}
+
+    def random(self, n: int) -> int:
+        return _xorshift(self.state) % max(1, n)
+
+    def insert(self, orders: list[list[int]], times: np.ndarray, node: int) -> None:
+        d, service = self.paths.d, self.paths.service
+        best = None
+        makespan = times.max()
+        for v, order in enumerate(orders):
+            path = self.paths.nodes(v, order)
+            a, b = path[:-1], path[1:]
+            extra = d[a, node] + d[node, b] - d[a, b] + service[node]
+            e = int(np.argmin(extra))
+            new_time = times[v] + extra[e] / self.speeds[v]
+            score = (max(new_time, makespan), extra[e] / self.speeds[v])
+            if best is None or score < best[0]:
+                best = (score, v, e, new_time)
+        _, v, e, new_time = best
+        orders[v].insert(e, node)
+        times[v] = new_time
+
+    def round(self, threshold: float) -> bool:
+        """One ruin-and-recreate step; True when it improved the current solution."""
+        orders = [list(o) for o in self.orders]
+        times = self.times.copy()
+        n = len(self.visits)
+        longest = int(np.argmax(times))
+        if orders[longest] and self.random(2) == 0:
+            seed_node = orders[longest][self.random(len(orders[longest]))]
+        else:
+            seed_node = int(self.visits[self.random(n)])
+        count = 1 + self.random(max(2, min(n // 8, 12)))
+        removed = [int(x) for x in self.near[self.index[seed_node], :count]]
+        removed_set = set(removed)
+        touched = set()
+        for v, order in enumerate(orders):
+            kept = [x for x in order if x not in removed_set]
+            if len(kept) != len(order):
+                orders[v] = kept
+                times[v] = self.paths.time(v, kept)
+                touched.add(v)
+        for t in range(len(removed) - 1, 0, -1):  # random insertion order
+            j = self.random(t + 1)
+            removed[t], removed[j] = removed[j], removed[t]
+        for node in removed:
+            before = [len(o) for o in orders]
+            self.insert(orders, times, node)
+            touched.update(v for v in range(len(orders)) if len(orders[v]) != before[v])
+        for v in touched:
+            orders[v] = _route_search(self.paths, v, orders[v], 0, 1, self.state)
+            times[v] = self.paths.time(v, orders[v])
+        new, old = _key(times), _key(self.times)
+        if new < old or new[0] <= old[0] * (1.0 + threshold):
+            self.orders, self.times = orders, times
+            return new < old
+        return False
+
+
 def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
-                    time_limit: float, max_moves: int | None = None
+                    time_limit: float, max_moves: int | None = None, seed: int = 0
                     ) -> tuple[list[list[int]], int]:
-    """Lower the makespan: move visits off the longest route where that lowers the larger of
-    the two route times, re-optimising both routes with 2-opt/Or-opt after each move; stop
-    when no move helps, at the move budget, or at the clock."""
+    """Lower the makespan of given routes. One vehicle: iterated local search on its route
+    (2-opt, Or-opt, double-bridge kicks). Several: each route so improved, then
+    ruin-and-recreate rounds (see `_Search`) with moves of visits off the longest route.
+    Stops at the clock, at `max_moves` rounds, or when rounds stop paying. Assumes symmetric
+    distances (2-opt reverses runs); returns the routes and the number of rounds run."""
     deadline = time.perf_counter() + time_limit
     paths = _Paths(problem)
-    orders = [optimise_route(paths, v, o) for v, o in enumerate(orders)]
+    state = _seed_state(seed)
+    orders = [list(o) for o in orders]
+    if not np.allclose(paths.d, paths.d.T):
+        log.info("routing: asymmetric distances, improvement phase skipped")
+        return orders, 0
+    budget = max_moves if max_moves is not None else 2**62
+    rounds = 0
+    if problem.num_vehicles == 1:
+        size = len(orders[0]) + 2
+        stall = 20_000 + 500 * size
+        best_time, idle = paths.time(0, orders[0]), 0
+        while rounds < budget and time.perf_counter() < deadline and idle < stall:
+            batch = int(min(budget - rounds, 1000))
+            candidate = _route_search(paths, 0, orders[0], batch, batch, state)
+            rounds += batch
+            value = paths.time(0, candidate)
+            if value < best_time * (1 - 1e-12):
+                orders[0], best_time, idle = candidate, value, 0
+            else:
+                orders[0], idle = candidate, idle + batch  # equal length: a plateau move
+        return orders, rounds
+    orders = [_route_search(paths, v, o, 10 * len(o), 1000, state)
+              for v, o in enumerate(orders)]
+    orders, moved = _transfers(problem, paths, orders, deadline, budget)
+    search = _Search(problem, paths, orders, state)
+    best_orders, best_key = [list(o) for o in search.orders], _key(search.times)
+    horizon = budget if max_moves is not None else None
+    started, stall = time.perf_counter(), 0
+    stall_limit = 2000 + 20 * len(problem.visits)
+    while rounds < budget and time.perf_counter() < deadline and stall < stall_limit:
+        if horizon is not None:
+            progress = rounds / max(1, horizon)
+        else:
+            progress = (time.perf_counter() - started) / max(1e-9, deadline - started)
+        search.round(_THRESHOLD * max(0.0, 1.0 - progress))
+        rounds += 1
+        key = _key(search.times)
+        if key < best_key:
+            best_orders, best_key, stall = [list(o) for o in search.orders], key, 0
+        else:
+            stall += 1
+    # Polish the best: each route alone, then moves off the longest route.
+    best_orders = [_route_search(paths, v, o, 20 * len(o), 2000, state)
+                   for v, o in enumerate(best_orders)]
+    best_orders, more = _transfers(problem, paths, best_orders, deadline + 1.0, 10_000)
+    return best_orders, rounds + moved + more
+
+
+def _transfers(problem: RoutingProblem, paths: _Paths, orders: list[list[int]],
+               deadline: float, budget: int) -> tuple[list[list[int]], int]:
+    """Move visits off the longest route while that lowers the larger of the two times."""
     times = np.array([paths.time(v, o) for v, o in enumerate(orders)])
     moves = 0
-    while (max_moves is None or moves < max_moves) and time.perf_counter() < deadline:
+    while moves < budget and time.perf_counter() < deadline:
         longest = int(np.argmax(times))
         move = _best_transfer(paths, times, orders, longest)
         if move is None:

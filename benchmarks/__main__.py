@@ -1,0 +1,124 @@
+"""`python -m benchmarks SUITE ...`: run benchmark suites, write results.json, RESULTS.md, PNGs.
+
+Suites: tsp, mtsp, cetsp, control, scaling, or `all` (each with its default instances and time
+limits); `report` only regenerates RESULTS.md and the plots from results.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from .instances import data_dir
+from .report import load_results, store_suite, write_markdown, write_plots
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_LIMITS = {"tsp": 10.0, "mtsp": 60.0, "cetsp": 10.0, "control": 5.0, "scaling": 10.0}
+
+
+def _say(message: str) -> None:
+    print(f"[{time.strftime('%H:%M:%S')}] {message}", file=sys.stderr, flush=True)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
+    parser.add_argument("suite", choices=["tsp", "mtsp", "cetsp", "control", "scaling", "all",
+                                          "report"])
+    parser.add_argument("--time-limit", type=float, default=None,
+                        help="seconds per instance and solver (default per suite: "
+                             + ", ".join(f"{k} {v:g}" for k, v in DEFAULT_LIMITS.items()) + ")")
+    parser.add_argument("--instances", default=None,
+                        help="comma-separated instance names (default: the suite's set)")
+    parser.add_argument("--m", default=None, help="mtsp: comma-separated vehicle counts")
+    parser.add_argument("--max-nodes", type=int, default=250, help="mtsp: skip larger")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--count", type=int, default=20, help="control: number of missions")
+    parser.add_argument("--sizes", default=None,
+                        help="scaling: comma-separated targets:vehicles, e.g. 50:1,2000:10")
+    parser.add_argument("--no-reference", action="store_true",
+                        help="skip the plain OR-Tools runs in tsp and mtsp")
+    parser.add_argument("--routing-commit", default=None,
+                        help="use tourplan/routing.py as of this git commit (before/after)")
+    parser.add_argument("--label", default=None,
+                        help="store as SUITE@LABEL (e.g. before) instead of SUITE")
+    parser.add_argument("--out", type=Path, default=HERE,
+                        help="folder for results.json, RESULTS.md and the plots")
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.suite != "report" and not data_dir().is_dir():
+        _say(f"benchmark data not found at {data_dir()} (set TOURPLAN_BENCH_DATA)")
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    results_path = args.out / "results.json"
+    suites = (["tsp", "mtsp", "cetsp", "control", "scaling"] if args.suite == "all"
+              else [] if args.suite == "report" else [args.suite])
+    names = args.instances.split(",") if args.instances else None
+    for suite in suites:
+        limit = args.time_limit if args.time_limit is not None else DEFAULT_LIMITS[suite]
+        _say(f"suite {suite}: {limit:g} s per instance")
+        rows, settings = _run_suite(suite, args, names, limit)
+        key = suite if not args.label else f"{suite}@{args.label}"
+        results = store_suite(results_path, key, rows, settings)
+        _say(f"suite {suite}: {results['suites'][key]['summary']}")
+    results = load_results(results_path)
+    write_markdown(results, args.out / "RESULTS.md", _notes())
+    write_plots(results, args.out)
+    _say(f"wrote {args.out / 'RESULTS.md'}")
+    return 0
+
+
+def _run_suite(suite: str, args: argparse.Namespace, names: list[str] | None,
+               limit: float) -> tuple[list[dict], dict]:
+    if suite in ("tsp", "mtsp", "cetsp"):
+        from . import routing_suites as rs
+
+        if suite == "tsp":
+            return rs.run_tsp(instances=names, time_limit=limit, seed=args.seed,
+                              reference=not args.no_reference, commit=args.routing_commit,
+                              report=_say)
+        if suite == "mtsp":
+            ms = [int(m) for m in args.m.split(",")] if args.m else None
+            return rs.run_mtsp(instances=names, ms=ms, time_limit=limit, seed=args.seed,
+                               reference=not args.no_reference, commit=args.routing_commit,
+                               max_nodes=args.max_nodes, report=_say)
+        return rs.run_cetsp(instances=names, time_limit=limit, seed=args.seed,
+                            commit=args.routing_commit, report=_say)
+    if suite == "control":
+        from .control_suite import run_control
+
+        return run_control(count=args.count, time_limit=limit, seed=args.seed, report=_say)
+    from .scaling_suite import run_scaling
+
+    sizes = None
+    if args.sizes:
+        sizes = [tuple(int(x) for x in item.split(":")) for item in args.sizes.split(",")]
+    return run_scaling(sizes=sizes, time_limit=limit, seed=args.seed, report=_say)
+
+
+def _notes() -> dict[str, str]:
+    notes_path = HERE / "notes.md"
+    notes: dict[str, str] = {}
+    if notes_path.exists():
+        current = None
+        for line in notes_path.read_text().splitlines():
+            if line.startswith("## "):
+                current = line[3:].strip()
+                notes[current] = ""
+            elif current:
+                notes[current] += line + "\n"
+    return {k: v.strip() for k, v in notes.items()}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    logging.basicConfig(level=logging.WARNING)
+    return run(build_parser().parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,312 @@
+"""results.json (machine-readable), RESULTS.md (tables) and PNG plots, from the measured rows.
+
+A suite run replaces its own entry in results.json and leaves the others; RESULTS.md and the
+plots are always regenerated from the whole file, so they never disagree with it.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import platform
+import statistics
+import subprocess
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["environment", "store_suite", "load_results", "write_markdown", "write_plots",
+           "summary"]
+
+HERE = Path(__file__).resolve().parent
+
+TARGETS = {
+    "tsp": "mean gap <= 0.3 %, none above 1 % (10 s per instance)",
+    "mtsp": "mean gap <= 1 %, none above 3 % (60 s per instance)",
+    "cetsp": "mean gap <= 2 %",
+    "control": "planner t_f <= 1.01 x baseline (median), >= 100x less wall time",
+    "scaling": "2,000 targets x 10 vehicles <= 60 s and <= 2 GB; 10,000 targets <= 5 min",
+}
+
+TITLES = {
+    "tsp": "a. TSP (TSPLIB, nint distances, closed tour)",
+    "mtsp": "b. Min-max mTSP (mTSPLib and He & Hao Set I; real-valued, depot = first node)",
+    "cetsp": "c. Close-enough TSP (Mennell's sets; best known from Lei & Hao 2024)",
+    "control": "d. Planner vs. optimal control (tourplan.baseline)",
+    "scaling": "e. Scaling (plan + verify, verify alone)",
+}
+
+
+def _cpu() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def _commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=HERE.parent,
+                              capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def environment() -> dict:
+    """Machine, versions and date of a run."""
+    versions = {"python": platform.python_version()}
+    for package in ("tourplan", "ortools", "numpy", "scipy", "numba", "clarabel", "casadi"):
+        try:
+            versions[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            pass
+    return {"date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+            "machine": f"{_cpu()}, {os.cpu_count()} cores, {platform.system()} "
+                       f"{platform.release()} (shared with other engineers' test runs)",
+            "versions": versions, "commit": _commit()}
+
+
+def load_results(path: Path) -> dict:
+    if path.exists():
+        return json.loads(path.read_text())
+    return {"suites": {}}
+
+
+def _clean(value: object) -> object:
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_clean(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def store_suite(path: Path, key: str, rows: list[dict], settings: dict) -> dict:
+    """Replace one suite's entry in results.json (written atomically)."""
+    results = load_results(path)
+    results["suites"][key] = {"environment": environment(), "settings": settings,
+                              "rows": rows, "summary": summary(key, rows)}
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(_clean(results), indent=1) + "\n")
+    os.replace(tmp, path)
+    return results
+
+
+def summary(key: str, rows: list[dict]) -> dict:
+    base = key.split("@")[0]
+    out: dict = {"instances": len(rows)}
+    if base in ("tsp", "mtsp", "cetsp") and rows:
+        gaps = [r["gap_pct"] for r in rows]
+        out.update(mean_gap_pct=statistics.fmean(gaps), max_gap_pct=max(gaps),
+                   median_gap_pct=statistics.median(gaps))
+        plain = [r["ortools_gap_pct"] for r in rows if r.get("ortools_gap_pct") is not None]
+        if plain:
+            out.update(ortools_mean_gap_pct=statistics.fmean(plain),
+                       ortools_max_gap_pct=max(plain))
+    if base == "control" and rows:
+        ok = [r for r in rows if r.get("tf_ratio") is not None]
+        if ok:
+            out.update(median_tf_ratio=statistics.median(r["tf_ratio"] for r in ok),
+                       median_wall_ratio=statistics.median(r["wall_ratio"] for r in ok))
+            polish = [r["polish_gain_pct"] for r in ok if r.get("polish_gain_pct") is not None]
+            if polish:
+                out["median_polish_gain_pct"] = statistics.median(polish)
+    return out
+
+
+def _fmt(value: object, digits: int = 2) -> str:
+    if value is None:
+        return "—"
+    if isinstance(value, float):
+        if abs(value) >= 1000:
+            return f"{value:.1f}"
+        return f"{value:.{digits}f}"
+    return str(value)
+
+
+def _table(header: list[str], rows: list[list[object]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(_fmt(c) for c in row) + " |" for row in rows]
+    return lines
+
+
+def _routing_table(key: str, suite: dict) -> list[str]:
+    rows = suite["rows"]
+    plain = any(r.get("ortools") is not None for r in rows)
+    header = ["instance", "n", "m", "reference", "tourplan", "gap %", "wall s"]
+    if plain:
+        header += ["plain OR-Tools", "gap %", "wall s"]
+    body = []
+    for r in rows:
+        line = [r["instance"], r["size"], r["vehicles"], r["reference"], r["ours"],
+                r["gap_pct"], r["wall_s"]]
+        if plain:
+            line += [r.get("ortools"), r.get("ortools_gap_pct"), r.get("ortools_wall_s")]
+        body.append(line)
+    s = suite["summary"]
+    body.append(["**mean**", "", "", "", "", s.get("mean_gap_pct"), ""]
+                + (["", s.get("ortools_mean_gap_pct"), ""] if plain else []))
+    body.append(["**max**", "", "", "", "", s.get("max_gap_pct"), ""]
+                + (["", s.get("ortools_max_gap_pct"), ""] if plain else []))
+    return _table(header, body)
+
+
+def _header(suite: dict) -> list[str]:
+    env = suite["environment"]
+    versions = ", ".join(f"{k} {v}" for k, v in env["versions"].items())
+    settings = "; ".join(f"{k}: {v}" for k, v in suite["settings"].items())
+    return [f"*Measured {env['date']} at commit {env['commit']} on {env['machine']}.*  ",
+            f"*Versions: {versions}.*  ", f"*Settings: {settings}.*", ""]
+
+
+def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = None) -> None:
+    """RESULTS.md: one section per suite (and before/after where a `suite@label` exists)."""
+    notes = notes or {}
+    suites = results["suites"]
+    lines = ["# tourplan benchmarks", "",
+             "Generated by `python -m benchmarks` (`make bench`) from `benchmarks/results.json`; "
+             "every number below is what that run measured. Instances and best-known values are "
+             "read at run time from `../shared/bench` (see its README for sources and "
+             "conventions). Gaps are (ours - reference) / reference.", ""]
+    summary_rows = []
+    for key in TITLES:
+        if key in suites:
+            s = suites[key]["summary"]
+            summary_rows.append([TITLES[key].split(" (")[0], TARGETS[key],
+                                 _summary_text(key, s)])
+    if summary_rows:
+        lines += ["## Summary", ""] + _table(["suite", "target", "measured"], summary_rows)
+        lines.append("")
+    for key, title in TITLES.items():
+        if key not in suites:
+            continue
+        suite = suites[key]
+        lines += [f"## {title}", "", f"Target: {TARGETS[key]}.", ""]
+        lines += _header(suite)
+        if key in notes:
+            lines += [notes[key], ""]
+        if key in ("tsp", "mtsp", "cetsp"):
+            lines += _routing_table(key, suite)
+            lines += ["", f"![gaps]({key}_gaps.png)", ""]
+        elif key == "control":
+            lines += _control_table(suite) + [""]
+        elif key == "scaling":
+            lines += _scaling_table(suite) + ["", "![scaling](scaling.png)", ""]
+        for other in sorted(k for k in suites if k.startswith(key + "@")):
+            lines += _before_after(key, other, suites)
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _summary_text(key: str, s: dict) -> str:
+    if key in ("tsp", "mtsp", "cetsp"):
+        text = (f"mean {_fmt(s.get('mean_gap_pct'))} %, max {_fmt(s.get('max_gap_pct'))} % "
+                f"over {s['instances']}")
+        if s.get("ortools_mean_gap_pct") is not None:
+            text += (f" (plain OR-Tools: mean {_fmt(s['ortools_mean_gap_pct'])} %, max "
+                     f"{_fmt(s['ortools_max_gap_pct'])} %)")
+        return text
+    if key == "control":
+        return (f"median t_f ratio {_fmt(s.get('median_tf_ratio'), 4)}, median wall ratio "
+                f"{_fmt(s.get('median_wall_ratio'), 4)} over {s['instances']}")
+    return f"{s['instances']} runs (see the section)"
+
+
+def _before_after(key: str, other: str, suites: dict) -> list[str]:
+    label = other.split("@", 1)[1]
+    before = {(r["instance"], r["vehicles"]): r for r in suites[other]["rows"]}
+    rows = []
+    for r in suites[key]["rows"]:
+        b = before.get((r["instance"], r["vehicles"]))
+        if b is not None:
+            rows.append([r["instance"], r["vehicles"], b["ours"], b["gap_pct"], r["ours"],
+                         r["gap_pct"]])
+    if not rows:
+        return []
+    env = suites[other]["environment"]
+    settings = "; ".join(f"{k}: {v}" for k, v in suites[other]["settings"].items())
+    out = [f"### Before/after: `{label}` vs. now", "",
+           f"*`{label}` measured {env['date']} (settings: {settings}).*", ""]
+    out += _table(["instance", "m", f"{label}", "gap %", "now", "gap %"], rows)
+    return out + [""]
+
+
+def _control_table(suite: dict) -> list[str]:
+    header = ["mission", "targets", "vehicles", "sensor", "planner t_f", "planner s",
+              "baseline t_f", "baseline s", "t_f ratio", "wall ratio", "polished t_f",
+              "polish gain %"]
+    body = [[r["instance"], r["size"], r["vehicles"], r["sensor"], r["planner_tf"],
+             r["planner_wall_s"], r.get("baseline_tf"), r.get("baseline_wall_s"),
+             r.get("tf_ratio"), r.get("wall_ratio"), r.get("polished_tf"),
+             r.get("polish_gain_pct")] for r in suite["rows"]]
+    s = suite["summary"]
+    body.append(["**median**", "", "", "", "", "", "", "", s.get("median_tf_ratio"),
+                 s.get("median_wall_ratio"), "", s.get("median_polish_gain_pct")])
+    return _table(header, body)
+
+
+def _scaling_table(suite: dict) -> list[str]:
+    header = ["targets", "vehicles", "plan+verify s", "peak RSS MB", "verify s",
+              "verify peak MB", "t_f", "status"]
+    body = [[r["size"], r["vehicles"], r.get("wall_s"), r.get("peak_rss_mb"),
+             r.get("verify_s"), r.get("verify_peak_mb"), r.get("mission_time"), r["status"]]
+            for r in suite["rows"]]
+    lines = _table(header, body)
+    order = suite["summary"].get("order")
+    if order:
+        lines += ["", f"Fitted growth (log-log slope over sizes >= 200): {order}."]
+    return lines
+
+
+def write_plots(results: dict, folder: Path) -> None:
+    """Gap per instance (ours vs. plain OR-Tools) and time vs. size."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    suites = results["suites"]
+    for key in ("tsp", "mtsp", "cetsp"):
+        if key not in suites:
+            continue
+        rows = suites[key]["rows"]
+        labels = [r["instance"] + (f" m{r['vehicles']}" if key == "mtsp" else "")
+                  for r in rows]
+        x = np.arange(len(rows))
+        fig, ax = plt.subplots(figsize=(max(6, 0.35 * len(rows)), 4))
+        ax.bar(x - 0.2, [r["gap_pct"] for r in rows], 0.4, label="tourplan")
+        if any(r.get("ortools_gap_pct") is not None for r in rows):
+            ax.bar(x + 0.2, [r.get("ortools_gap_pct") or 0.0 for r in rows], 0.4,
+                   label="plain OR-Tools")
+        ax.set_xticks(x, labels, rotation=90, fontsize=7)
+        ax.set_ylabel("gap to reference (%)")
+        ax.set_title(TITLES[key])
+        ax.axhline(0, color="black", linewidth=0.5)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(folder / f"{key}_gaps.png", dpi=110)
+        plt.close(fig)
+    if "scaling" in suites:
+        rows = [r for r in suites["scaling"]["rows"] if r.get("wall_s") is not None]
+        if rows:
+            fig, ax = plt.subplots(figsize=(6, 4))
+            for m in sorted({r["vehicles"] for r in rows}):
+                sub = sorted((r for r in rows if r["vehicles"] == m), key=lambda r: r["size"])
+                ax.loglog([r["size"] for r in sub], [r["wall_s"] for r in sub], "o-",
+                          label=f"plan+verify, {m} vehicles")
+            sub = sorted((r for r in rows if r.get("verify_s")), key=lambda r: r["size"])
+            ax.loglog([r["size"] for r in sub], [r["verify_s"] for r in sub], "k--",
+                      label="verify alone")
+            ax.set_xlabel("targets")
+            ax.set_ylabel("wall time (s)")
+            ax.legend(fontsize=7)
+            fig.tight_layout()
+            fig.savefig(folder / "scaling.png", dpi=110)
+            plt.close(fig)

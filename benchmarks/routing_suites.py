@@ -1,0 +1,248 @@
+"""Suites a, b, c (and f inside a and b): TSPLIB, min-max mTSP, close-enough TSP.
+
+Each runs tourplan's routing layer (`tourplan.routing.solve_routing`) on the instance's own
+distance convention and, for a and b, the plain OR-Tools recipe with the same time limit on
+the same machine in the same run. CETSP uses the geometric layer: routing on close-enough
+costs, then `tourplan.refine.shortest_through_disks` for the order, coverage checked
+geometrically.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+
+from tourplan import routing as current_routing
+from tourplan.refine import shortest_through_disks
+
+from .instances import (
+    cetsp_instance,
+    euclid_matrix,
+    mtsp_instance,
+    nint_matrix,
+    read_best_known,
+    tsp_instance,
+)
+from .reference import ortools_routes
+
+__all__ = ["TSP_DEFAULT", "MTSP_DEFAULT", "CETSP_DEFAULT", "routing_module", "warm_up", "run_tsp",
+           "run_mtsp", "run_cetsp", "segment_distances"]
+
+Report = Callable[[str], None]
+
+TSP_DEFAULT = ["eil51", "berlin52", "st70", "eil76", "pr76", "rat99", "kroA100", "kroB100",
+               "kroC100", "kroD100", "kroE100", "rd100", "eil101", "lin105", "ch130", "ch150",
+               "kroA150", "kroB150", "rat195", "kroA200", "kroB200", "a280", "lin318", "rd400",
+               "pcb442", "d493"]
+MTSP_DEFAULT = ["eil51", "berlin52", "eil76", "rat99", "mtsp51", "mtsp100", "rand100",
+                "mtsp150", "gtsp150", "kroA200"]
+CETSP_DEFAULT = ["bubbles1", "bubbles2", "bubbles3", "bubbles4", "bubbles5", "chaoSingleDep",
+                 "concentricCircles1", "concentricCircles2", "concentricCircles3",
+                 "concentricCircles4", "concentricCircles5", "rotatingDiamonds1",
+                 "rotatingDiamonds2", "rotatingDiamonds3", "team1_100", "team1_100rdmRad",
+                 "team2_200", "kroD100_or2", "kroD100_or10", "kroD100_or30", "kroD100rdmRad",
+                 "rat195_or2", "rat195_or10", "rat195_or30", "rat195rdmRad"]
+
+
+def routing_module(commit: str | None) -> ModuleType:
+    """tourplan.routing as it is now, or as it was at a git commit (for before/after rows)."""
+    if commit is None:
+        return current_routing
+    repo = Path(__file__).resolve().parents[1]
+    source = subprocess.run(["git", "show", f"{commit}:tourplan/routing.py"], cwd=repo,
+                            check=True, capture_output=True, text=True).stdout
+    folder = Path(tempfile.mkdtemp(prefix="tourplan-routing-"))
+    path = folder / f"routing_{commit}.py"
+    path.write_text(source)
+    spec = importlib.util.spec_from_file_location(f"tourplan_routing_{commit}", path)
+    module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+    sys.modules[spec.name] = module  # type: ignore[union-attr]
+    spec.loader.exec_module(module)  # type: ignore[union-attr]
+    return module
+
+
+def warm_up(module: ModuleType) -> None:
+    """Compile the routing search once (numba caches it) so no timed run pays for that."""
+    points = np.random.default_rng(0).uniform(0, 100, (12, 2))
+    distances = np.hypot(*(points[:, None] - points[None]).transpose(2, 0, 1))
+    for m in (1, 2):
+        problem = module.RoutingProblem(distances, tuple(range(1, 12)), (0,) * m, (0,) * m,
+                                        (1.0,) * m)
+        module.solve_routing(problem, iterations=5)
+
+
+def _gap(value: float, reference: float) -> float:
+    return 100.0 * (value - reference) / reference
+
+
+def _route_lengths(distances: np.ndarray, orders: list[list[int]], depot: int = 0
+                   ) -> np.ndarray:
+    lengths = []
+    for order in orders:
+        path = [depot, *order, depot]
+        lengths.append(float(distances[path[:-1], path[1:]].sum()))
+    return np.array(lengths)
+
+
+def _check_partition(orders: list[list[int]], n: int) -> None:
+    visited = sorted(int(x) for order in orders for x in order)
+    if visited != list(range(1, n)):
+        raise AssertionError("routes do not visit every node exactly once")
+
+
+def _ours(module: ModuleType, distances: np.ndarray, m: int, time_limit: float,
+          seed: int) -> tuple[list[list[int]], float, dict]:
+    problem = module.RoutingProblem(distances, tuple(range(1, len(distances))), (0,) * m,
+                                    (0,) * m, (1.0,) * m)
+    routes = module.solve_routing(problem, time_limit=time_limit, seed=seed)
+    orders = [list(o) for o in routes.orders]
+    return orders, float(routes.stats.get("wall_s", np.nan)), routes.stats
+
+
+def _pick(entries: list, names: list[str] | None, key: Callable) -> list:
+    if not names:
+        return entries
+    wanted = {n.lower() for n in names}
+    return [e for e in entries if key(e).lower() in wanted]
+
+
+def run_tsp(*, instances: list[str] | None, time_limit: float, seed: int, reference: bool,
+            commit: str | None, report: Report) -> tuple[list[dict], dict]:
+    """TSPLIB on nint distances: one closed tour from node 1; gap to the proven optimum."""
+    module = routing_module(commit)
+    warm_up(module)
+    entries = _pick(read_best_known("tsplib"), instances or TSP_DEFAULT, lambda e: e.instance)
+    rows = []
+    for number, entry in enumerate(entries, 1):
+        instance = tsp_instance(entry.instance)
+        distances = nint_matrix(instance.points)
+        orders, wall, stats = _ours(module, distances, 1, time_limit, seed)
+        _check_partition(orders, len(distances))
+        ours = float(_route_lengths(distances, orders).sum())
+        row = {"instance": entry.instance, "size": len(distances), "vehicles": 1,
+               "reference": entry.value, "reference_source": entry.source,
+               "reference_status": entry.status, "ours": ours,
+               "gap_pct": _gap(ours, entry.value), "wall_s": wall,
+               "ortools_phase": stats.get("ortools_makespan")}
+        if reference:
+            plain, plain_wall = ortools_routes(distances.astype(np.int64), 1,
+                                               time_limit=time_limit)
+            value = float(_route_lengths(distances, plain).sum())
+            row.update(ortools=value, ortools_gap_pct=_gap(value, entry.value),
+                       ortools_wall_s=plain_wall)
+        rows.append(row)
+        report(f"tsp {number}/{len(entries)} {entry.instance}: {ours:.0f} "
+               f"({row['gap_pct']:+.2f} %) in {wall:.1f} s"
+               + (f"; plain OR-Tools {row['ortools']:.0f} ({row['ortools_gap_pct']:+.2f} %)"
+                  if reference else ""))
+    settings = {"time_limit_s": time_limit, "seed": seed, "distances": "TSPLIB nint",
+                "start": "node 1 (closed tour)", "routing": commit or "current"}
+    return rows, settings
+
+
+def run_mtsp(*, instances: list[str] | None, ms: list[int] | None, time_limit: float,
+             seed: int, reference: bool, commit: str | None, max_nodes: int,
+             report: Report) -> tuple[list[dict], dict]:
+    """Min-max mTSP: m closed tours from the first node, real-valued distances; gap of the
+    longest tour to the best-known value."""
+    module = routing_module(commit)
+    warm_up(module)
+    entries = _pick(read_best_known("mtsp"), instances or MTSP_DEFAULT, lambda e: e.instance)
+    if ms:
+        entries = [e for e in entries if e.m in ms]
+    rows = []
+    for number, entry in enumerate(entries, 1):
+        instance = mtsp_instance(entry)
+        if len(instance.points) > max_nodes:
+            continue
+        distances = euclid_matrix(instance.points)
+        orders, wall, stats = _ours(module, distances, entry.m, time_limit, seed)
+        _check_partition(orders, len(distances))
+        ours = float(_route_lengths(distances, orders).max())
+        row = {"instance": entry.instance, "size": len(distances), "vehicles": entry.m,
+               "reference": entry.value, "reference_source": entry.source,
+               "reference_status": entry.status, "ours": ours,
+               "gap_pct": _gap(ours, entry.value), "wall_s": wall,
+               "ortools_phase": stats.get("ortools_makespan")}
+        if reference:
+            scaled = np.rint(distances * 1000).astype(np.int64)
+            plain, plain_wall = ortools_routes(scaled, entry.m, time_limit=time_limit)
+            value = float(_route_lengths(distances, plain).max())
+            row.update(ortools=value, ortools_gap_pct=_gap(value, entry.value),
+                       ortools_wall_s=plain_wall)
+        rows.append(row)
+        report(f"mtsp {number}/{len(entries)} {entry.instance} m={entry.m}: {ours:.2f} "
+               f"({row['gap_pct']:+.2f} %) in {wall:.1f} s"
+               + (f"; plain OR-Tools {row['ortools']:.2f} ({row['ortools_gap_pct']:+.2f} %)"
+                  if reference else ""))
+    settings = {"time_limit_s": time_limit, "seed": seed,
+                "distances": "real-valued Euclidean", "depot": "first node",
+                "objective": "longest closed tour", "routing": commit or "current",
+                "plain_ortools_costs": "distances x 1000, rounded; objective recomputed in "
+                                       "floating point"}
+    return rows, settings
+
+
+def segment_distances(centres: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """Distance from each centre to the nearest point of the polyline (segments included)."""
+    a, b = polyline[:-1], polyline[1:]
+    ab = b - a
+    length2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    best = np.full(len(centres), np.inf)
+    for start in range(0, len(centres), 256):
+        c = centres[start:start + 256, None, :]
+        t = np.clip(((c - a) * ab).sum(axis=2) / length2, 0.0, 1.0)
+        nearest = a + t[..., None] * ab
+        best[start:start + 256] = np.hypot(*(c - nearest).transpose(2, 0, 1)).min(axis=1)
+    return best
+
+
+def run_cetsp(*, instances: list[str] | None, time_limit: float, seed: int,
+              commit: str | None, report: Report) -> tuple[list[dict], dict]:
+    """Close-enough TSP on the geometric layer: routing on close-enough costs
+    max(|c_i - c_j| - r_i - r_j, 0) from the depot, then the exact SOCP for the turning points
+    of that order; every disk must be touched by the closed polyline."""
+    module = routing_module(commit)
+    warm_up(module)
+    entries = _pick(read_best_known("cetsp"), instances or CETSP_DEFAULT, lambda e: e.instance)
+    rows = []
+    for number, entry in enumerate(entries, 1):
+        instance = cetsp_instance(entry.instance)
+        points, radii = instance.points, instance.radii
+        assert radii is not None
+        costs = np.maximum(euclid_matrix(points) - radii[:, None] - radii[None, :], 0.0)
+        orders, wall, stats = _ours(module, costs, 1, time_limit, seed)
+        _check_partition(orders, len(points))
+        order = np.asarray(orders[0])
+        depot = points[0]
+        began = time.perf_counter()
+        turning = shortest_through_disks(depot, points[order], radii[order], depot)
+        refine_wall = time.perf_counter() - began
+        polyline = np.vstack([depot, turning, depot])
+        ours = float(np.hypot(*np.diff(polyline, axis=0).T).sum())
+        miss = segment_distances(points[1:], polyline) - radii[1:]
+        worst = float((miss / np.maximum(radii[1:], 1e-12)).max())
+        if worst > 1e-6:
+            raise AssertionError(f"{entry.instance}: a disk is missed by {worst:.3g} r")
+        row = {"instance": entry.instance, "size": len(points) - 1, "vehicles": 1,
+               "reference": entry.value, "reference_source": entry.source,
+               "reference_status": entry.status, "ours": ours,
+               "gap_pct": _gap(ours, entry.value), "wall_s": wall + refine_wall,
+               "refine_wall_s": refine_wall, "max_coverage_excess_rel": max(worst, 0.0),
+               "routing_cost": float(stats.get("makespan", np.nan))}
+        rows.append(row)
+        report(f"cetsp {number}/{len(entries)} {entry.instance}: {ours:.3f} "
+               f"({row['gap_pct']:+.2f} %) in {row['wall_s']:.1f} s")
+    settings = {"time_limit_s": time_limit, "seed": seed, "layer": "geometric: "
+                "routing on close-enough costs + shortest_through_disks (SOCP)",
+                "depot": "start and end of the tour", "routing": commit or "current",
+                "coverage": "every disk touched by the closed polyline within 1e-6 r"}
+    return rows, settings

@@ -1,0 +1,69 @@
+"""Smoke runs of every benchmark suite (one small instance, about a second of search), so the
+scripts keep working; the real runs are `make bench`."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from benchmarks.__main__ import main
+from benchmarks.instances import (
+    data_dir,
+    euclid_matrix,
+    nint_matrix,
+    parse_cetsp_csv,
+    parse_hehao,
+    parse_tsplib,
+)
+from benchmarks.routing_suites import segment_distances
+
+needs_data = pytest.mark.skipif(not data_dir().is_dir(),
+                                reason=f"benchmark data not found at {data_dir()}")
+
+
+def test_tsplib_parser_reads_exponent_coordinates_and_nint():
+    """TSPLIB coordinates in exponent notation are read; nint rounds halves up."""
+    text = ("NAME : tiny\nTYPE : TSP\nDIMENSION : 3\nEDGE_WEIGHT_TYPE : EUC_2D\n"
+            "NODE_COORD_SECTION\n1 0.0 0.0\n2 3.00000e+00 4.0\n3 0 2.5\nEOF\n")
+    instance = parse_tsplib(text)
+    assert instance.name == "tiny"
+    np.testing.assert_allclose(instance.points[1], [3.0, 4.0])
+    assert nint_matrix(instance.points)[0, 1] == 5.0
+    assert nint_matrix(instance.points)[0, 2] == 3.0  # nint(2.5) = 3
+    assert euclid_matrix(instance.points)[0, 2] == 2.5
+
+
+def test_hehao_and_cetsp_parsers_skip_noise_and_keep_the_depot_first():
+    """He & Hao files skip blank/EOF lines; CETSP CSVs keep the depot (r = 0) first."""
+    hehao = parse_hehao("x EUC_2D 3\n\n1 1 2\n2 3 4\nEOF\n")
+    np.testing.assert_allclose(hehao.points, [[1, 2], [3, 4]])
+    cetsp = parse_cetsp_csv("x,y,r\n1,1,0\n5,5,2\n")
+    assert cetsp.radii is not None and cetsp.radii[0] == 0 and cetsp.radii[1] == 2
+
+
+def test_segment_distances_measures_to_segments_not_vertices():
+    """A centre beside the middle of a long segment is at its perpendicular distance."""
+    line = np.array([[0.0, 0.0], [10.0, 0.0]])
+    np.testing.assert_allclose(segment_distances(np.array([[5.0, 2.0], [12.0, 0.0]]), line),
+                               [2.0, 2.0])
+
+
+@needs_data
+@pytest.mark.parametrize("argv", [
+    ["tsp", "--instances", "eil51", "--time-limit", "1"],
+    ["mtsp", "--instances", "eil51", "--m", "3", "--time-limit", "1"],
+    ["cetsp", "--instances", "concentricCircles1", "--time-limit", "1"],
+])
+def test_routing_suites_smoke(tmp_path, argv):
+    """Each routing suite runs on one small instance and writes json, markdown and a plot."""
+    assert main([*argv, "--out", str(tmp_path)]) == 0
+    results = json.loads((tmp_path / "results.json").read_text())
+    suite = results["suites"][argv[0]]
+    row = suite["rows"][0]
+    assert row["ours"] > 0 and row["reference"] > 0
+    assert row["gap_pct"] > -0.01  # only rounding of the printed reference could go below
+    assert "time_limit_s" in suite["settings"] and suite["environment"]["versions"]
+    assert (tmp_path / "RESULTS.md").read_text().count(row["instance"]) >= 1
+    assert (tmp_path / f"{argv[0]}_gaps.png").stat().st_size > 0

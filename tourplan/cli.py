@@ -64,11 +64,16 @@ def _positive_float(text: str) -> float:
 
 def _plan_command(args: argparse.Namespace) -> int:
     from .outputs import write_plan
-    from .planner import plan
+    from .planner import plan, plan_with_confidence
 
     mission = read_mission(args.targets, args.vehicles, args.sensor)
-    result = plan(mission, time_limit=args.time_limit, iterations=args.iterations,
-                  seed=args.seed, loiter_radius=args.loiter_radius, progress=not args.quiet)
+    if args.confidence is None:
+        result = plan(mission, time_limit=args.time_limit, iterations=args.iterations,
+                      seed=args.seed, loiter_radius=args.loiter_radius, progress=not args.quiet)
+    else:
+        result = plan_with_confidence(
+            mission, args.confidence, time_limit=args.time_limit, iterations=args.iterations,
+            seed=args.seed, loiter_radius=args.loiter_radius, progress=not args.quiet)
     write_plan(result, args.out, picture=not args.no_picture)
     if not args.quiet:
         print(plan_summary(result))
@@ -180,6 +185,9 @@ def build_parser() -> argparse.ArgumentParser:
     plan_parser.add_argument("--loiter-radius", type=_positive_float, default=None,
                              help="loiter circle radius in metres for vehicles without a turn "
                              "radius (default: k/2 of the loitered target)")
+    plan_parser.add_argument("--confidence", type=_confidence, default=None,
+                             help="plan so that targets with sigma_k / sigma_pos are still "
+                             "satisfied with this probability (e.g. 0.95)")
     plan_parser.add_argument("--no-picture", action="store_true", help="skip plan.png")
     plan_parser.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     plan_parser.set_defaults(run=_plan_command)
@@ -238,7 +246,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 ok, 1 internal, 2 input, 3 infeasible, 4 unsatisfied)."""
+    """Run the CLI; returns the exit code (0 ok, 1 internal, 2 input, 3 infeasible,
+    4 unsatisfied, 130 interrupted)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from functools import cached_property
 
 import numpy as np
@@ -17,14 +17,11 @@ from .errors import InputError
 __all__ = ["Sensor", "Target", "Vehicle", "Mission"]
 
 
-class Sensor(str, Enum):
+class Sensor(StrEnum):
     """How information accrues with range r (the paper, eq. 12/37)."""
 
     LOW_SNR = "low-snr"  # Idot = w k^4 / r^4, the first-order expansion of Shannon's capacity
     SHANNON = "shannon"  # Idot = w ln(1 + k^4 / r^4), in nats
-
-    def __str__(self) -> str:
-        return self.value
 
 
 def _finite(value: float, name: str) -> float:
@@ -206,6 +203,6 @@ class Mission:
 
     @property
     def scale(self) -> float:
-        """A length typical of the mission (for tolerances): the extent of all points, at least 1."""
+        """A length typical of the mission (for tolerances): the extent of all points, >= 1."""
         points = np.vstack([self.positions, [v.start for v in self.vehicles]])
         return float(max(1.0, np.ptp(points, axis=0).max(), np.abs(points).max() * 1e-9))

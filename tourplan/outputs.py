@@ -94,7 +94,8 @@ def plan_geojson(plan: Plan) -> dict:
     features = []
     for tour in plan.tours:
         coordinates = tour.points.tolist() if len(tour.points) > 1 else tour.points.tolist() * 2
-        features.append({"type": "Feature", "properties": {"kind": "path", "vehicle": tour.vehicle_id},
+        features.append({"type": "Feature",
+                         "properties": {"kind": "path", "vehicle": tour.vehicle_id},
                          "geometry": {"type": "LineString", "coordinates": coordinates}})
     clusters = plan.clusters or tuple(-1 for _ in plan.mission.targets)
     for target, cluster in zip(plan.mission.targets, clusters, strict=True):

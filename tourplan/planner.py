@@ -27,12 +27,12 @@ from .errors import InfeasibleError
 from .geometry import visibility_disks
 from .mission import Mission, Sensor
 from .refine import shortest_through_disks, tour_path
-from .routing import RoutingProblem, Routes, improve_min_max, route_times, solve_routing
+from .routing import Routes, RoutingProblem, improve_min_max, route_times, solve_routing
 from .sensing import approach_radius, rate
 from .tours import Plan, Tour
 from .verify import Verification, verify
 
-__all__ = ["plan", "DEFAULT_LOITER_FRACTION"]
+__all__ = ["plan", "plan_with_confidence", "DEFAULT_LOITER_FRACTION"]
 
 log = logging.getLogger("tourplan")
 
@@ -45,6 +45,12 @@ _SHRINK_FLOOR = 1e-3  # a disk shrunk below this fraction of its pass radius bec
 # Above this many targets a multi-vehicle OR-Tools model is too slow even for a first solution
 # (measured: 30-45 s for 2,000 targets and 10 vehicles), so routing is decomposed.
 _DECOMPOSE_ABOVE = 400
+# Routing sees |c_i - c_j| - shrink (r_i + r_j): 1 assumes both disks are crossed at their
+# near edges (optimistic where the tour turns), 0 routes between centres. Which is best
+# depends on the mission (5-7 % apart in t_f on the shipped examples), so small missions try
+# several and keep the fastest verified plan.
+_COST_SHRINKS = (1.0, 0.6, 0.3, 0.0)
+_ROUTING_SHARE = 0.8
 
 
 @dataclass
@@ -60,38 +66,36 @@ def plan(mission: Mission, *, time_limit: float = 10.0, iterations: int | None =
          seed: int = 0, loiter_radius: float | None = None, progress: bool = False) -> Plan:
     """Verified, time-optimised tours for the whole fleet.
 
-    time_limit bounds the routing search (seconds); iterations, when given, replaces the clock
-    by a fixed search budget so that the same inputs and seed give the same plan. Raises
-    InfeasibleError when no repair satisfies every target.
+    time_limit (seconds) is the budget of the whole run: routing gets most of it, refinement
+    and verify-and-repair the rest (repairs are never cut short: a plan is only returned once
+    it verifies). iterations, when given, replaces the clock by a fixed search budget, so that
+    the same inputs and seed give the same plan. Raises InfeasibleError when no repair
+    satisfies every target.
     """
     if time_limit <= 0:
         raise ValueError("time_limit must be > 0")
     started = time.perf_counter()
-    reporter = _Reporter(progress)
-    with reporter:
+    with _Reporter(progress) as reporter:
         reporter("visibility disks")
         disks = visibility_disks(mission)
-        state = _initial_state(mission, disks.radii, loiter_radius)
-        reporter("routing")
-        problem = _routing_problem(mission, state)
-        routes = _route(problem, time_limit=time_limit, iterations=iterations, seed=seed)
-        orders = [list(o) for o in routes.orders]
-        _use_approach_radii(mission, orders, state)
-        reporter("refining and verifying")
-        tours, result = _refine_and_verify(mission, orders, state)
-        repairs = 0
-        while not result.satisfied.all():
-            if repairs >= _MAX_REPAIRS:
-                short = [mission.targets[j].id for j in np.flatnonzero(~result.satisfied)]
-                raise InfeasibleError(
-                    f"could not satisfy target(s) {', '.join(short[:5])} after {repairs} "
-                    "repairs (collected/required "
-                    f"{result.ratios[~result.satisfied].min():.4g})")
-            _repair(mission, state, result, disks.radii)
-            tours, result = _refine_and_verify(mission, orders, state)
-            repairs += 1
-        reporter("growing disks with surplus")
-        tours, result, grown = _grow_surplus(mission, orders, state, tours, result)
+        initial = _initial_state(mission, disks.radii, loiter_radius)
+        shrinks = _COST_SHRINKS if len(mission.targets) <= _DECOMPOSE_ABOVE else (0.6,)
+        budget = _ROUTING_SHARE * time_limit / len(shrinks)
+        best: _Variant | None = None
+        failure: InfeasibleError | None = None
+        for number, shrink in enumerate(shrinks, 1):
+            reporter(f"routing and repairing, variant {number}/{len(shrinks)}")
+            try:
+                variant = _plan_variant(mission, initial, disks.radii, shrink,
+                                        time_limit=budget, iterations=iterations, seed=seed)
+            except InfeasibleError as error:
+                failure = error
+                continue
+            if best is None or variant.result.mission_time < best.result.mission_time:
+                best = variant
+        if best is None:
+            assert failure is not None
+            raise failure
     wall = time.perf_counter() - started
     solver = {
         "name": "tourplan",
@@ -99,14 +103,67 @@ def plan(mission: Mission, *, time_limit: float = 10.0, iterations: int | None =
         "iterations": iterations,
         "seed": seed,
         "loiter_radius": loiter_radius,
-        "routing": routes.stats,
-        "repairs": repairs,
-        "growth_rounds": grown,
+        "cost_shrink": best.shrink,
+        "variants": len(shrinks),
+        "routing": best.routing,
+        "repairs": best.repairs,
+        "growth_rounds": best.grown,
         "wall_s": wall,
     }
-    log.info("plan: t_f %.6g s after %d repairs, %.2f s", result.mission_time, repairs, wall)
-    return Plan(mission, tuple(tours), result, clusters=disks.clusters,
-                disk_radii=state.radii.copy(), solver=solver)
+    log.info("plan: t_f %.6g s after %d repairs, %.2f s", best.result.mission_time,
+             best.repairs, wall)
+    return Plan(mission, tuple(best.tours), best.result, clusters=disks.clusters,
+                disk_radii=best.state.radii.copy(), solver=solver)
+
+
+def plan_with_confidence(mission: Mission, confidence: float, **options: object) -> Plan:
+    """A plan that still satisfies targets with uncertain k or position (sigma_k, sigma_pos)
+    with probability `confidence`: planned on `estimation.conservative_mission` (lower k,
+    higher requirements), then verified and reported against the mission as given."""
+    from .estimation import conservative_mission
+
+    careful = plan(conservative_mission(mission, confidence), **options)  # type: ignore[arg-type]
+    solver = dict(careful.solver, confidence=confidence,
+                  conservative_required=careful.verification.required.tolist())
+    return Plan(mission, careful.tours, verify(mission, careful.paths), careful.clusters,
+                careful.disk_radii, solver)
+
+
+@dataclass
+class _Variant:
+    """One routing variant carried through refinement and repair."""
+
+    shrink: float
+    tours: list[Tour]
+    result: Verification
+    state: _State
+    routing: dict
+    repairs: int
+    grown: int
+
+
+def _plan_variant(mission: Mission, initial: _State, pass_radii: np.ndarray, shrink: float, *,
+                  time_limit: float, iterations: int | None, seed: int) -> _Variant:
+    """Route on costs with the disks shrunk by `shrink`, then refine, verify, repair, grow."""
+    state = _State(initial.radii.copy(), initial.loiter_radius.copy(),
+                   initial.loiter_sweep.copy())
+    problem = _routing_problem(mission, state, shrink)
+    routes = _route(problem, time_limit=time_limit, iterations=iterations, seed=seed)
+    orders = [list(o) for o in routes.orders]
+    _use_approach_radii(mission, orders, state)
+    tours, result = _refine_and_verify(mission, orders, state)
+    repairs = 0
+    while not result.satisfied.all():
+        if repairs >= _MAX_REPAIRS:
+            short = [mission.targets[j].id for j in np.flatnonzero(~result.satisfied)]
+            raise InfeasibleError(
+                f"could not satisfy target(s) {', '.join(short[:5])} after {repairs} repairs "
+                f"(collected/required {result.ratios[~result.satisfied].min():.4g})")
+        _repair(mission, state, result, pass_radii)
+        tours, result = _refine_and_verify(mission, orders, state)
+        repairs += 1
+    tours, result, grown = _grow_surplus(mission, orders, state, tours, result)
+    return _Variant(shrink, tours, result, state, routes.stats, repairs, grown)
 
 
 class _Reporter:
@@ -155,14 +212,15 @@ def _start_loiter(mission: Mission, state: _State, j: int, gain: float) -> None:
     state.loiter_sweep[j] = max(state.loiter_sweep[j], target.info / per_metre / radius)
 
 
-def _routing_problem(mission: Mission, state: _State) -> RoutingProblem:
-    """Nodes: targets, then vehicle starts, then fixed ends; close-enough distances."""
+def _routing_problem(mission: Mission, state: _State, shrink: float) -> RoutingProblem:
+    """Nodes: targets, then vehicle starts, then fixed ends; distances between centres less
+    `shrink` times both disk radii (close-enough costs)."""
     n, m = len(mission.targets), len(mission.vehicles)
     starts = np.array([v.start for v in mission.vehicles])
     fixed = [i for i, v in enumerate(mission.vehicles) if v.end is not None]
     ends = np.array([mission.vehicles[i].end for i in fixed]).reshape(-1, 2)
     points = np.vstack([mission.positions, starts, ends])
-    radii = np.concatenate([state.radii, np.zeros(m + len(fixed))])
+    radii = shrink * np.concatenate([state.radii, np.zeros(m + len(fixed))])
     distances = np.hypot(*(points[:, None, :] - points[None, :, :]).transpose(2, 0, 1))
     distances = np.maximum(distances - radii[:, None] - radii[None, :], 0.0)
     service = np.concatenate([state.loiter_sweep * state.loiter_radius,

@@ -1,0 +1,743 @@
+"""The optimal-control baseline: the paper's minimum-time exploration problem, solved directly.
+
+The problem as the paper poses it: per vehicle the unicycle states X, Y (and the heading psi when
+the vehicle has a turn radius), heading (free turns) or heading rate (|psi'| <= V / turn_radius)
+as the control, the information about every target summed over vehicles, t_f minimised subject
+to I_j(t_f) >= required_j. It is transcribed by direct multiple shooting on N intervals per
+vehicle, each vehicle with its own free end time T_v <= t_f:
+
+- On an interval the control is constant, so the unicycle flow is integrated exactly (a straight
+  leg, or a circular arc written with sinc so that it stays smooth at zero turn rate): the most
+  stable integrator there is, and the one whose path the verifier can re-fly exactly.
+- The information gathered on an interval is the integral of the rate along the leg: for low-snr
+  on a straight leg in closed form, otherwise by Gauss-Legendre quadrature on the leg or arc.
+  Information states are the running sums of these per-interval integrals (they enter linearly,
+  so they are eliminated into the end constraints).
+- The rate's r -> 0 singularity is smoothed by evaluating it at sqrt(r^2 + eps_j^2), with
+  eps_j = REGULARISATION x min(k_j, pass radius_j): a pass at the pass radius then collects a
+  fraction 1.5 eps^2/d^2 = 1.5e-4 less than the exact model says, which the margin and the
+  defect correction below absorb.
+
+Every NLP solution is sampled as the polyline the verifier checks (the nodes, and chords of
+each arc within 1e-3 turn radius) and verified by `tourplan.verify`. When a target comes out
+short of its requirement (quadrature or regularisation error), its requirement in the NLP is
+scaled by model/exact and the NLP is solved again from its own solution (a defect correction,
+at most `_CORRECTIONS` rounds). The reported t_f is the verified one; a result that does not
+verify is returned with `plan.ok == False` and `solver["verified"] == False`.
+
+Starts: one local optimum exists per visiting order, so the baseline is a multi-start over the
+best few visiting orders by a cheap estimate (polylines through the targets with corners pulled
+inward), plus the planner's plan as a warm start when one is given; the best verified start is
+then solved again on a grid twice as fine. CasADi is imported here only.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .errors import InputError
+from .mission import Mission, Sensor
+from .sensing import approach_radius, pass_radius
+from .tours import Plan, Tour, make_plan
+from .verify import collected_information
+
+__all__ = [
+    "REGULARISATION",
+    "solve_baseline",
+    "candidate_orders",
+    "guess_paths",
+    "turning",
+    "visiting_orders",
+]
+
+logger = logging.getLogger("tourplan")
+
+# eps_j / min(k_j, pass radius_j): the smoothing of the rate's r -> 0 singularity (see above).
+REGULARISATION = 1e-2
+# Requirement factor in the NLP: I_j >= required_j (1 + _MARGIN), so that the re-integrated
+# polyline verifies at the spec's 1e-6.
+_MARGIN = 1e-4
+# Defect-correction rounds after a solution that does not verify.
+_CORRECTIONS = 3
+# Weight of the squared heading changes (times N) in a first, smoothing solve from a cold
+# start: it makes the Hessian positive in the heading directions, so that IPOPT does not fold
+# legs back and forth; the second solve, from its result, drops it (weight 0).
+_SMOOTHING = 1e-4
+# Gauss-Legendre points per interval for the quadrature of the rate.
+_GAUSS_POINTS = 6
+# Weight of the mean vehicle time next to t_f in the objective: idle vehicles stop early.
+_IDLE_WEIGHT = 1e-3
+# IPOPT settings beyond the defaults.
+_IPOPT: dict[str, object] = {"ipopt.tol": 1e-8, "ipopt.constr_viol_tol": 1e-9}
+# Chords of an arc stay within this fraction of the turn radius (the spec's 1e-3).
+_CHORD_TOLERANCE = 1e-3
+# Corners of a guess are pulled inward by this fraction of the target's pass radius.
+_PULL = 0.5
+
+
+@dataclass(frozen=True)
+class _Scaling:
+    """Lengths in units of `length` from `origin`, times in units of length / speed."""
+
+    origin: np.ndarray
+    length: float
+    speed: float
+
+    @property
+    def time(self) -> float:
+        return self.length / self.speed
+
+
+def _scaling(mission: Mission) -> _Scaling:
+    points = np.vstack([mission.positions, [v.start for v in mission.vehicles]]
+                       + [[v.end] for v in mission.vehicles if v.end is not None])
+    origin = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    length = max(float(np.ptp(points, axis=0).max()), float(mission.visibility.max()), 1e-9)
+    return _Scaling(origin, length, max(v.speed for v in mission.vehicles))
+
+
+def _radii(mission: Mission, gain: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pass radius and approach radius per target for a vehicle of this gain (metres)."""
+    needed = mission.required / gain
+    passes = np.array([pass_radius(mission.sensor, t.k, n)
+                       for t, n in zip(mission.targets, needed, strict=True)])
+    approaches = np.array([approach_radius(mission.sensor, t.k, n)
+                           for t, n in zip(mission.targets, needed, strict=True)])
+    return passes, approaches
+
+
+def _regularisation(mission: Mission) -> np.ndarray:
+    """eps_j in metres: REGULARISATION x min(k_j, pass radius_j) (k_j where no pass suffices)."""
+    passes, _ = _radii(mission, max(v.gain for v in mission.vehicles))
+    scale = np.where(passes > 0, np.minimum(mission.visibility, passes), mission.visibility)
+    return REGULARISATION * scale
+
+
+# ---------------------------------------------------------------------------------------------
+# Cold starts: visiting orders and polyline guesses through them
+
+
+def _order_cost(mission: Mission, order: Sequence[Sequence[int]], approach: np.ndarray) -> float:
+    """Cheap estimate of t_f for a visiting order: polylines through the target centres, the
+    last leg of a free-end vehicle shortened by the approach radius."""
+    times = []
+    positions = mission.positions
+    for vehicle, targets in zip(mission.vehicles, order, strict=True):
+        points = [vehicle.start] + [tuple(positions[j]) for j in targets]
+        if vehicle.end is not None:
+            points.append(vehicle.end)
+        steps = np.hypot(*np.diff(np.asarray(points, dtype=float), axis=0).T) if len(
+            points) > 1 else np.zeros(0)
+        length = float(steps.sum())
+        if vehicle.end is None and targets:
+            length -= min(float(steps[-1]), float(approach[targets[-1]]))
+        times.append(length / vehicle.speed)
+    return max(times) + _IDLE_WEIGHT * sum(times) / len(times)
+
+
+def candidate_orders(mission: Mission, count: int, *, seed: int = 0
+                     ) -> list[tuple[tuple[int, ...], ...]]:
+    """The `count` best visiting orders (per vehicle, target indices) by the cheap estimate.
+
+    One vehicle and at most 7 targets: all orders are ranked. Otherwise, local optima of a
+    relocate search (move one target to any place of any vehicle) from seeded random starts.
+    """
+    n, m = len(mission.targets), len(mission.vehicles)
+    _, approach = _radii(mission, min(v.gain for v in mission.vehicles))
+    scored: dict[tuple[tuple[int, ...], ...], float] = {}
+    if m == 1 and n <= 7:
+        for perm in itertools.permutations(range(n)):
+            order = (tuple(perm),)
+            scored[order] = _order_cost(mission, order, approach)
+    else:
+        rng = np.random.default_rng(seed)
+        for _ in range(max(10, 4 * count)):
+            routes: list[list[int]] = [[] for _ in range(m)]
+            for j in rng.permutation(n):
+                routes[int(rng.integers(m))].append(int(j))
+            cost = _order_cost(mission, routes, approach)
+            improved = True
+            while improved:
+                improved = False
+                for v, route in enumerate(routes):
+                    for position, j in enumerate(route):
+                        rest = [list(r) for r in routes]
+                        del rest[v][position]
+                        for w in range(m):
+                            for place in range(len(rest[w]) + 1):
+                                trial = [list(r) for r in rest]
+                                trial[w].insert(place, j)
+                                trial_cost = _order_cost(mission, trial, approach)
+                                if trial_cost < cost - 1e-12:
+                                    routes, cost, improved = trial, trial_cost, True
+                                    break
+                            if improved:
+                                break
+                        if improved:
+                            break
+                    if improved:
+                        break
+            scored[tuple(tuple(r) for r in routes)] = cost
+    ranked = sorted(scored, key=lambda order: (scored[order], order))
+    return ranked[:max(1, count)]
+
+
+def _unit(vector: np.ndarray) -> np.ndarray:
+    norm = float(np.hypot(*vector))
+    return vector / norm if norm > 0 else np.zeros(2)
+
+
+def guess_paths(mission: Mission, order: Sequence[Sequence[int]]) -> dict[str, np.ndarray]:
+    """Polylines through the targets of a visiting order, corners pulled inward.
+
+    A corner at a target is moved towards the inside of the turn by half the target's pass
+    radius (a guess through the centres is where the regularised rate peaks, and IPOPT is slow
+    or fails from there); a straight-through corner is moved sideways. The last target of a
+    free-end vehicle is passed by the same offset and the path ends there. A vehicle with no
+    targets gets a short stub towards the targets' centroid.
+    """
+    paths = {}
+    centroid = mission.positions.mean(axis=0)
+    for vehicle, targets in zip(mission.vehicles, order, strict=True):
+        passes, _ = _radii(mission, vehicle.gain)
+        start = np.array(vehicle.start)
+        if not targets:
+            direction = _unit(centroid - start)
+            if not direction.any():
+                direction = np.array([1.0, 0.0])
+            stub = start + 1e-3 * mission.scale * direction
+            paths[vehicle.id] = np.array([start, stub] if vehicle.end is None
+                                         else [start, vehicle.end])
+            continue
+        centres = [mission.positions[j] for j in targets]
+        anchors = [start] + centres + ([np.array(vehicle.end)] if vehicle.end is not None else [])
+        points = [start]
+        for i, j in enumerate(targets, start=1):
+            here = anchors[i]
+            offset = _PULL * (passes[j] if passes[j] > 0 else mission.targets[j].k)
+            back = _unit(anchors[i - 1] - here)
+            ahead = _unit(anchors[i + 1] - here) if i + 1 < len(anchors) else -back
+            inward = _unit(back + ahead)
+            if not inward.any():  # straight through (or a dead end): step sideways
+                inward = np.array([-back[1], back[0]]) if back.any() else np.array([0.0, 1.0])
+            points.append(here + offset * inward)
+        if vehicle.end is not None:
+            points.append(np.array(vehicle.end))
+        paths[vehicle.id] = np.array(points)
+    return paths
+
+
+def _resample(points: np.ndarray, nodes: int) -> tuple[np.ndarray, float]:
+    """nodes + 1 points equally spaced by arc length along a polyline, and its length."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    steps = np.hypot(*np.diff(points, axis=0).T) if len(points) > 1 else np.zeros(0)
+    keep = np.concatenate([[True], steps > 0])
+    points = points[keep]
+    steps = steps[steps > 0]
+    if len(points) < 2:
+        return np.repeat(points[:1], nodes + 1, axis=0), 0.0
+    arc = np.concatenate([[0.0], np.cumsum(steps)])
+    where = np.linspace(0.0, arc[-1], nodes + 1)
+    return np.column_stack([np.interp(where, arc, points[:, 0]),
+                            np.interp(where, arc, points[:, 1])]), float(arc[-1])
+
+
+# ---------------------------------------------------------------------------------------------
+# The transcription
+
+
+def _sinc(x: ca.SX) -> ca.SX:
+    """sin(x)/x, smooth through 0 (both branches are finite everywhere)."""
+    small = ca.fabs(x) < 1e-4
+    safe = ca.if_else(small, 1.0, x)
+    return ca.if_else(small, 1.0 - x * x / 6.0, ca.sin(safe) / safe)
+
+
+@dataclass
+class _Layout:
+    """Where each vehicle's variables sit in the decision vector."""
+
+    time: int  # T_v
+    xy: slice  # 2 (N+1): X nodes then Y nodes
+    heading: slice  # psi: N controls (free turns) or N + 1 states (turn radius)
+    rate: slice | None  # omega: N controls (turn radius only)
+    turning: bool
+    information: slice | None = None  # J: n x (N + 1) information states, column-major
+
+
+class _Transcription:
+    """The multiple-shooting NLP for one mission and grid size, built once, solved per start."""
+
+    def __init__(self, mission: Mission, nodes: int, *, max_iterations: int,
+                 time_limit: float | None) -> None:
+        self.mission = mission
+        self.nodes = nodes
+        self.scaling = scale = _scaling(mission)
+        self.eps = _regularisation(mission) / scale.length
+        targets = (mission.positions - scale.origin) / scale.length
+        k = mission.visibility / scale.length
+        gauss_x, gauss_w = np.polynomial.legendre.leggauss(_GAUSS_POINTS)
+        tau, weights = 0.5 * (gauss_x + 1.0), 0.5 * gauss_w
+
+        variables, lower, upper = [], [], []
+        constraints, c_lower, c_upper = [], [], []
+        self.layouts: list[_Layout] = []
+        information = 0
+        offset = 0
+
+        def add(symbol: ca.MX, lo: np.ndarray, hi: np.ndarray) -> slice:
+            nonlocal offset
+            variables.append(symbol)
+            lower.append(np.broadcast_to(lo, symbol.shape[0]).astype(float))
+            upper.append(np.broadcast_to(hi, symbol.shape[0]).astype(float))
+            offset += symbol.shape[0]
+            return slice(offset - symbol.shape[0], offset)
+
+        # Bounds that are never active at a sensible optimum but keep IPOPT from wandering off:
+        # positions within the mission's box grown by its size, each T_v at most ten times the
+        # time of the slowest vehicle visiting every target centre in index order.
+        box_lo, box_hi = np.full(2, -1.5), np.full(2, 1.5)
+        tour = np.vstack([[-0.0, 0.0], targets])
+        longest = 10.0 * (float(np.hypot(*np.diff(tour, axis=0).T).sum()) + 2.0) * (
+            scale.speed / min(v.speed for v in mission.vehicles))
+        t_final = ca.MX.sym("t_f")
+        bends = []
+        self._contributions: list[ca.MX] = []
+        for v, vehicle in enumerate(mission.vehicles):
+            speed = vehicle.speed / scale.speed
+            turning = vehicle.turn_radius > 0
+            total = ca.MX.sym(f"T{v}")
+            time_slot = add(total, np.array([0.0]), np.array([longest])).start
+            xs, ys = ca.MX.sym(f"x{v}", nodes + 1), ca.MX.sym(f"y{v}", nodes + 1)
+            start = (np.array(vehicle.start) - scale.origin) / scale.length
+            x_lo, x_hi = np.full(nodes + 1, box_lo[0]), np.full(nodes + 1, box_hi[0])
+            y_lo, y_hi = np.full(nodes + 1, box_lo[1]), np.full(nodes + 1, box_hi[1])
+            x_lo[0] = x_hi[0] = start[0]
+            y_lo[0] = y_hi[0] = start[1]
+            if vehicle.end is not None:
+                end = (np.array(vehicle.end) - scale.origin) / scale.length
+                x_lo[-1] = x_hi[-1] = end[0]
+                y_lo[-1] = y_hi[-1] = end[1]
+            xy_slot = add(ca.vertcat(xs, ys), np.concatenate([x_lo, y_lo]),
+                          np.concatenate([x_hi, y_hi]))
+            # Turning vehicles: heading states psi_0..psi_N and turn-rate controls; free turns:
+            # one heading control per interval (psi_0 fixed by a given start heading either way).
+            psi = ca.MX.sym(f"psi{v}", nodes + 1 if turning else nodes)
+            psi_lo, psi_hi = np.full(psi.shape[0], -np.inf), np.full(psi.shape[0], np.inf)
+            if vehicle.heading is not None:
+                psi_lo[0] = psi_hi[0] = vehicle.heading
+            heading_slot = add(psi, psi_lo, psi_hi)
+            rate_slot = None
+            if turning:
+                omega = ca.MX.sym(f"omega{v}", nodes)
+                bound = speed / (vehicle.turn_radius / scale.length)
+                rate_slot = add(omega, np.array([-bound]), np.array([bound]))
+            self.layouts.append(_Layout(time_slot, xy_slot, heading_slot, rate_slot, turning))
+            # Heading changes between intervals, for the smoothing term of the objective.
+            bends.append(psi[1:] - psi[:-1])
+
+            # One interval's flow and information, mapped over the N intervals (a map keeps the
+            # derivative graphs small, so the NLP is built in a fraction of a second).
+            interval = self._interval(turning, speed, targets, k, tau, weights).map(nodes)
+            step = total / nodes
+            controls = omega.T if turning else ca.DM.zeros(1, nodes)
+            following, gathered = interval(xs[:-1].T, ys[:-1].T, psi[:nodes].T, controls,
+                                           ca.repmat(step, 1, nodes))
+            constraints += [xs[1:] - following[0, :].T, ys[1:] - following[1, :].T]
+            c_lower += [0.0] * (2 * nodes)
+            c_upper += [0.0] * (2 * nodes)
+            if turning:
+                constraints.append(psi[1:] - following[2, :].T)
+                c_lower += [0.0] * nodes
+                c_upper += [0.0] * nodes
+            # Information states (the paper's I_j, per vehicle, as fractions of the
+            # requirement): J_0 = 0, J_{i+1} = J_i + what interval i gathers. They keep every
+            # constraint local to one interval, so the Jacobian stays banded and cheap.
+            count = len(mission.targets)
+            states = ca.MX.sym(f"I{v}", count * (nodes + 1))
+            info_lo = np.full((count, nodes + 1), -np.inf)
+            info_lo[:, 0] = 0.0
+            info_hi = np.full((count, nodes + 1), np.inf)
+            info_hi[:, 0] = 0.0
+            info_slot = add(states, info_lo.ravel(order="F"), info_hi.ravel(order="F"))
+            grid = ca.reshape(states, count, nodes + 1)
+            per_requirement = ca.DM(vehicle.gain * scale.length / mission.required)
+            contribution = gathered * ca.repmat(per_requirement, 1, nodes)
+            constraints.append(ca.vec(grid[:, 1:] - grid[:, :-1] - contribution))
+            c_lower += [0.0] * (count * nodes)
+            c_upper += [0.0] * (count * nodes)
+            self.layouts[-1].information = info_slot
+            self._contributions.append(contribution)
+            information = information + grid[:, -1] * ca.DM(mission.required)
+            constraints.append(total - t_final)
+            c_lower.append(-np.inf)
+            c_upper.append(0.0)
+
+        self.final_slot = add(t_final, np.array([0.0]), np.array([longest])).start
+        factors = ca.MX.sym("factors", len(mission.targets))
+        smoothing = ca.MX.sym("smoothing")
+        required = mission.required
+        constraints.append(information / ca.DM(required) - factors)
+        c_lower += [0.0] * len(required)
+        c_upper += [np.inf] * len(required)
+        x = ca.vertcat(*variables)
+        self._contribution = ca.Function("contributions", [x], self._contributions)
+        totals = ca.vertcat(*[x[layout.time] for layout in self.layouts])
+        objective = (t_final + _IDLE_WEIGHT * ca.sum1(totals) / len(self.layouts)
+                     + smoothing * nodes * ca.sumsqr(ca.vertcat(*bends)))
+        g = ca.vertcat(*constraints)
+        self.lower, self.upper = np.concatenate(lower), np.concatenate(upper)
+        self.g_lower = np.array(c_lower, dtype=float)
+        self.g_upper = np.array(c_upper, dtype=float)
+        self.model_information = ca.Function("information", [x], [information])
+        options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                   "ipopt.max_iter": int(max_iterations), **_IPOPT}
+        if time_limit is not None:
+            options["ipopt.max_wall_time"] = float(time_limit)
+        nlp = {"x": x, "f": objective, "g": g, "p": ca.vertcat(factors, smoothing)}
+        self.solver = ca.nlpsol("baseline", "ipopt", nlp, options)
+        # Re-solves from a solution (defect correction, dropping the smoothing) start from its
+        # multipliers with a small barrier parameter, so they stay at that local optimum.
+        self.warm_solver = ca.nlpsol("baseline_warm", "ipopt", nlp, {
+            **options, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
+            "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9})
+
+    def _interval(self, turning: bool, speed: float, targets: np.ndarray, k: np.ndarray,
+                  tau: np.ndarray, weights: np.ndarray) -> ca.Function:
+        """(x, y, psi, omega, h) -> (the state after h, the integral of the rate on the way):
+        the exact unicycle flow, an arc at turn rate omega or a straight leg at heading psi."""
+        x0, y0, psi, omega, step = (ca.SX.sym(name) for name in ("x", "y", "psi", "omega", "h"))
+        leg = speed * step
+        if turning:
+            turn = omega * step
+            chord = leg * _sinc(turn / 2)
+            following = ca.vertcat(x0 + chord * ca.cos(psi + turn / 2),
+                                   y0 + chord * ca.sin(psi + turn / 2), psi + turn)
+            gathered = self._arc_integral(x0, y0, psi, turn, leg, targets, k, tau, weights)
+        else:
+            dx, dy = leg * ca.cos(psi), leg * ca.sin(psi)
+            following = ca.vertcat(x0 + dx, y0 + dy, psi)
+            gathered = self._straight_integral(x0, y0, dx, dy, leg, targets, k, tau, weights)
+        return ca.Function("interval", [x0, y0, psi, omega, step], [following, gathered])
+
+    def _rate(self, px: ca.SX, py: ca.SX, targets: np.ndarray, k: np.ndarray) -> ca.SX:
+        """The regularised rate at a point, about every target."""
+        r2 = (px - ca.DM(targets[:, 0])) ** 2 + (py - ca.DM(targets[:, 1])) ** 2 + ca.DM(
+            self.eps**2)
+        value = ca.DM(k**4) / (r2 * r2)
+        return ca.log1p(value) if self.mission.sensor is Sensor.SHANNON else value
+
+    def _straight_integral(self, x0: ca.SX, y0: ca.SX, dx: ca.SX, dy: ca.SX, leg: ca.SX,
+                           targets: np.ndarray, k: np.ndarray, tau: np.ndarray,
+                           weights: np.ndarray) -> ca.SX:
+        """Integral of the regularised rate along the leg from (x0, y0) by (dx, dy), |d| = leg."""
+        if self.mission.sensor is Sensor.LOW_SNR:
+            # Closed form of k^4 / (D^2 + s^2)^2 over the leg, D^2 = d^2 + eps^2.
+            ux, uy = dx / leg, dy / leg
+            rx, ry = x0 - ca.DM(targets[:, 0]), y0 - ca.DM(targets[:, 1])
+            s0 = rx * ux + ry * uy
+            s1 = s0 + leg
+            dd = (rx * uy - ry * ux) ** 2 + ca.DM(self.eps**2)
+            d = ca.sqrt(dd)
+
+            def antiderivative(s: ca.SX) -> ca.SX:
+                return s / (2 * dd * (dd + s * s)) + ca.atan(s / d) / (2 * dd * d)
+
+            return ca.DM(k**4) * (antiderivative(s1) - antiderivative(s0))
+        total = 0
+        for t, w in zip(tau, weights, strict=True):
+            total = total + w * self._rate(x0 + t * dx, y0 + t * dy, targets, k)
+        return leg * total
+
+    def _arc_integral(self, x0: ca.SX, y0: ca.SX, heading: ca.SX, turn: ca.SX, leg: ca.SX,
+                      targets: np.ndarray, k: np.ndarray, tau: np.ndarray,
+                      weights: np.ndarray) -> ca.SX:
+        """Integral of the regularised rate along an arc, by Gauss-Legendre quadrature."""
+        total = 0
+        for t, w in zip(tau, weights, strict=True):
+            chord = leg * t * _sinc(turn * t / 2)
+            px = x0 + chord * ca.cos(heading + turn * t / 2)
+            py = y0 + chord * ca.sin(heading + turn * t / 2)
+            total = total + w * self._rate(px, py, targets, k)
+        return leg * total
+
+    # -- guesses and solutions -----------------------------------------------------------------
+
+    def guess(self, paths: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Decision vector from polylines: resampled at equal arc length, headings from the
+        legs, turn rates from heading differences (clipped to the bound)."""
+        scale = self.scaling
+        x0 = np.zeros(len(self.lower))
+        finals = []
+        for vehicle, layout in zip(self.mission.vehicles, self.layouts, strict=True):
+            points = np.asarray(paths.get(vehicle.id, [vehicle.start]), dtype=float)
+            nodes, length = _resample((points - scale.origin) / scale.length, self.nodes)
+            total = max(length, 1e-6) / (vehicle.speed / scale.speed)
+            x0[layout.time] = total
+            x0[layout.xy] = np.concatenate([nodes[:, 0], nodes[:, 1]])
+            delta = np.diff(nodes, axis=0)
+            headings = np.unwrap(np.arctan2(delta[:, 1], delta[:, 0]))
+            if vehicle.heading is not None:
+                headings += 2 * np.pi * np.round((vehicle.heading - headings[0]) / (2 * np.pi))
+            if not layout.turning:
+                x0[layout.heading] = headings
+            else:
+                states = np.concatenate([headings, headings[-1:]])
+                x0[layout.heading] = states
+                bound = self.upper[layout.rate]
+                x0[layout.rate] = np.clip(np.diff(states) / (total / self.nodes), -bound, bound)
+            finals.append(total)
+        x0[self.final_slot] = max(finals)
+        x0 = np.clip(x0, self.lower, self.upper)
+        # Information states consistent with the guessed path.
+        for layout, contribution in zip(self.layouts, self._contribution.call([x0]), strict=True):
+            gathered = np.asarray(contribution, dtype=float)
+            states = np.concatenate([np.zeros((gathered.shape[0], 1)),
+                                     np.cumsum(gathered, axis=1)], axis=1)
+            x0[layout.information] = states.ravel(order="F")
+        return x0
+
+    def solve(self, x0: np.ndarray, factors: np.ndarray, smoothing: float = 0.0, *,
+              multipliers: tuple[np.ndarray, np.ndarray] | None = None
+              ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], dict]:
+        """One IPOPT run from x0 (and multipliers, for a warm start) with requirement factors
+        and a smoothing weight; returns the solution, its multipliers and IPOPT's report."""
+        started = time.perf_counter()
+        solver = self.solver if multipliers is None else self.warm_solver
+        extra = {} if multipliers is None else {"lam_x0": multipliers[0],
+                                                "lam_g0": multipliers[1]}
+        result = solver(x0=x0, lbx=self.lower, ubx=self.upper, lbg=self.g_lower,
+                        ubg=self.g_upper, p=np.concatenate([factors, [smoothing]]), **extra)
+        stats = solver.stats()
+        info = {"status": str(stats.get("return_status")), "iterations": int(
+            stats.get("iter_count", -1)), "success": bool(stats.get("success", False)),
+            "wall_time": time.perf_counter() - started}
+        duals = (np.asarray(result["lam_x"], dtype=float).ravel(),
+                 np.asarray(result["lam_g"], dtype=float).ravel())
+        return np.asarray(result["x"], dtype=float).ravel(), duals, info
+
+    def paths(self, x: np.ndarray) -> dict[str, np.ndarray]:
+        """The polylines the verifier checks: the shooting nodes, with each arc of a turning
+        vehicle replaced by chords within _CHORD_TOLERANCE x turn radius."""
+        scale = self.scaling
+        out = {}
+        for vehicle, layout in zip(self.mission.vehicles, self.layouts, strict=True):
+            xy = x[layout.xy].reshape(2, -1).T
+            if layout.turning:
+                step = x[layout.time] / self.nodes
+                leg = vehicle.speed / scale.speed * step
+                psi, omega = x[layout.heading], x[layout.rate]
+                radius = vehicle.turn_radius / scale.length
+                pieces = [xy[:1]]
+                for i in range(self.nodes):
+                    turn = omega[i] * step
+                    # A sub-arc of angle a on radius rho has sagitta rho (1 - cos(a/2)).
+                    rho = leg / abs(turn) if abs(turn) > 1e-12 else np.inf
+                    count = 1
+                    if np.isfinite(rho):
+                        allowed = 2 * math.acos(max(-1.0, 1 - _CHORD_TOLERANCE * radius / rho))
+                        count = max(1, math.ceil(abs(turn) / allowed))
+                    t = np.arange(1, count) / count
+                    half = turn * t / 2
+                    chord = leg * t * np.sinc(half / np.pi)
+                    inner = np.column_stack([xy[i, 0] + chord * np.cos(psi[i] + half),
+                                             xy[i, 1] + chord * np.sin(psi[i] + half)])
+                    pieces += [inner, xy[i + 1:i + 2]]
+                xy = np.vstack(pieces)
+            points = xy * scale.length + scale.origin
+            points[0] = vehicle.start
+            if vehicle.end is not None:
+                points[-1] = vehicle.end
+            out[vehicle.id] = points
+        return out
+
+    def refined(self, coarse: _Transcription, x: np.ndarray) -> np.ndarray:
+        """A guess on this (finer) grid from a solution on a coarser one, by the paths."""
+        return self.guess(coarse.paths(x))
+
+
+# ---------------------------------------------------------------------------------------------
+# Solving
+
+
+def visiting_orders(plan_or_mission: Plan | Mission,
+                    paths: Mapping[str, np.ndarray] | None = None) -> dict[str, tuple[str, ...]]:
+    """Per vehicle, the targets it serves in the order it serves them: each target goes to the
+    vehicle that collects most about it, ordered by where on its path that vehicle passes the
+    target closest."""
+    if isinstance(plan_or_mission, Plan):
+        mission, paths = plan_or_mission.mission, plan_or_mission.paths
+    else:
+        mission = plan_or_mission
+    assert paths is not None
+    gathered = np.zeros((len(mission.vehicles), len(mission.targets)))
+    closest = np.zeros_like(gathered)
+    for v, vehicle in enumerate(mission.vehicles):
+        points = np.asarray(paths.get(vehicle.id, [vehicle.start]), dtype=float).reshape(-1, 2)
+        gathered[v] = collected_information(mission.sensor, points, vehicle.gain,
+                                            mission.positions, mission.visibility)
+        distance = np.hypot(points[:, None, 0] - mission.positions[None, :, 0],
+                            points[:, None, 1] - mission.positions[None, :, 1])
+        arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+        closest[v] = arc[np.argmin(distance, axis=0)]
+    owner = np.argmax(gathered, axis=0)
+    orders = {}
+    for v, vehicle in enumerate(mission.vehicles):
+        mine = [j for j in range(len(mission.targets)) if owner[j] == v]
+        mine.sort(key=lambda j: (closest[v, j], j))
+        orders[vehicle.id] = tuple(mission.targets[j].id for j in mine)
+    return orders
+
+
+@dataclass
+class _Attempt:
+    """One start's outcome: the NLP solution and what the verifier says about its paths."""
+
+    label: str
+    x: np.ndarray
+    paths: dict[str, np.ndarray]
+    plan: Plan
+    solves: list[dict]
+
+    @property
+    def key(self) -> tuple[int, float]:
+        """Verified first, then by t_f (or by how short the worst target is)."""
+        if self.plan.ok:
+            return (0, self.plan.mission_time)
+        return (1, -self.plan.verification.worst_margin)
+
+
+def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
+                 smoothing: float = 0.0) -> _Attempt:
+    """Solve from x0; while the verified paths miss a target, correct its requirement."""
+    mission = problem.mission
+    factors = np.full(len(mission.targets), 1.0 + _MARGIN)
+    solves = []
+    x, duals = x0, None
+    if smoothing > 0:
+        x, duals, info = problem.solve(x, factors, smoothing)
+        info["smoothing"] = smoothing
+        solves.append(info)
+        if not info["success"]:
+            duals = None
+    for round_ in range(_CORRECTIONS + 1):
+        x, duals, info = problem.solve(x, factors, multipliers=duals)
+        paths = problem.paths(x)
+        plan = make_plan(mission, [Tour(vid, points) for vid, points in paths.items()])
+        info["mission_time"] = plan.mission_time
+        info["verified"] = plan.ok
+        solves.append(info)
+        logger.info("baseline %s (N=%d, round %d): %s after %d iterations, t_f=%.6g, %s",
+                    label, problem.nodes, round_, info["status"], info["iterations"],
+                    plan.mission_time, "verified" if plan.ok else "NOT verified")
+        exact = plan.verification.collected
+        short = exact < mission.required
+        if plan.verification.end_errors or not short.any() or not info["success"]:
+            break
+        model = np.asarray(problem.model_information(x), dtype=float).ravel()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(exact > 0, model / exact, 2.0)
+        factors = np.where(short, np.maximum(factors, ratio * (1.0 + _MARGIN)), factors)
+    return _Attempt(label, x, paths, plan, solves)
+
+
+def solve_baseline(mission: Mission, *, initial: Plan | None = None, starts: int = 3,
+                   nodes: int = 100, refine: bool = True, seed: int = 0,
+                   max_iterations: int = 3000, time_limit: float | None = None) -> Plan:
+    """The optimal-control baseline for a mission, verified by the exact integrator.
+
+    starts: cold starts, one per visiting order, the best few by the cheap estimate (0 with an
+    `initial` plan uses the warm start only); initial: a plan (e.g. the planner's) used as a
+    warm start in addition. nodes: shooting intervals per vehicle; refine: solve the best start
+    again on 2 x nodes. time_limit: wall-time limit of each IPOPT solve (seconds). The plan's
+    `solver` dict records every start (status, iterations, wall time, verified t_f) and which
+    one won; `plan.ok` is False when even the best result does not verify.
+    """
+    if nodes < 4:
+        raise InputError(f"nodes must be >= 4, got {nodes}")
+    if starts < 0 or (starts == 0 and initial is None):
+        raise InputError(f"starts must be >= 1 (or 0 with an initial plan), got {starts}")
+    if initial is not None and initial.mission.vehicles != mission.vehicles:
+        raise InputError("the initial plan is for a different fleet")
+    began = time.perf_counter()
+    problem = _Transcription(mission, nodes, max_iterations=max_iterations,
+                             time_limit=time_limit)
+    guesses: list[tuple[str, dict[str, np.ndarray]]] = []
+    if initial is not None:
+        guesses.append(("warm", initial.paths))
+    orders = candidate_orders(mission, starts, seed=seed) if starts else []
+    ids = [t.id for t in mission.targets]
+    for order in orders:
+        label = " | ".join(",".join(ids[j] for j in route) or "-" for route in order)
+        guesses.append((f"order {label}", guess_paths(mission, order)))
+    attempts = [_solve_start(problem, problem.guess(paths), label, smoothing=_SMOOTHING)
+                for label, paths in guesses]
+    best = min(attempts, key=lambda a: a.key)
+    final, refinement = best, None
+    if refine:
+        fine = _Transcription(mission, 2 * nodes, max_iterations=max_iterations,
+                              time_limit=time_limit)
+        refined = _solve_start(fine, fine.refined(problem, best.x), f"{best.label} refined")
+        refinement = refined.solves
+        if refined.key <= best.key:
+            final = refined
+    wall = time.perf_counter() - began
+    orders_found = visiting_orders(mission, final.paths)
+    tours = [Tour(v.id, final.paths[v.id], orders_found[v.id]) for v in mission.vehicles]
+    solver = {
+        "name": "baseline",
+        "method": "direct multiple shooting, exact unicycle flow per interval, IPOPT",
+        "nodes": nodes,
+        "refine": refine,
+        "final_nodes": 2 * nodes if final is not best else nodes,
+        "starts": len(attempts),
+        "warm_start": initial is not None,
+        "seed": seed,
+        "max_iterations": max_iterations,
+        "regularisation": REGULARISATION,
+        "margin": _MARGIN,
+        "best_start": best.label,
+        "attempts": [{"start": a.label, "solves": a.solves,
+                      "mission_time": a.plan.mission_time, "verified": a.plan.ok}
+                     for a in attempts],
+        "refinement": refinement,
+        "verified": final.plan.ok,
+        "wall_time": wall,
+    }
+    if not final.plan.ok:
+        logger.warning("baseline: the best result does not verify (worst margin %.3g)",
+                       final.plan.verification.worst_margin)
+    return make_plan(mission, tours, solver=solver)
+
+
+def turning(plan: Plan, radii: np.ndarray) -> dict[str, float]:
+    """Total absolute heading change of the plan's paths inside and outside the disks of the
+    given radii around the targets (radians): the paper's Proposition 1 says an optimal path
+    of isolated targets turns inside the disks and flies nearly straight between them."""
+    inside = outside = 0.0
+    positions = plan.mission.positions
+    radii = np.asarray(radii, dtype=float)
+    for tour in plan.tours:
+        points = tour.points
+        if len(points) < 3:
+            continue
+        keep = np.concatenate([[True], np.hypot(*np.diff(points, axis=0).T) > 0])
+        points = points[keep]
+        if len(points) < 3:
+            continue
+        delta, vertices = np.diff(points, axis=0), points[1:-1]
+        angles = np.abs(np.diff(np.unwrap(np.arctan2(delta[:, 1], delta[:, 0]))))
+        distance = np.hypot(vertices[:, None, 0] - positions[None, :, 0],
+                            vertices[:, None, 1] - positions[None, :, 1])
+        within = (distance <= radii[None, :]).any(axis=1)
+        inside += float(angles[within].sum())
+        outside += float(angles[~within].sum())
+    return {"inside": inside, "outside": outside}

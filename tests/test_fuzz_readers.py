@@ -108,7 +108,9 @@ def _quote_first(cell: str) -> bool:
 def test_valid_files_read_exactly(table, terminator, bom, comments, padding, quote_all):
     """Spreadsheet-written targets files (quotes, CRLF, BOM, comments) read back cell for cell."""
     header, rows = table
-    quote_all = quote_all or any(_quote_first(row[header.index("id")]) for row in rows)
+    # csv.writer leaves "\n" unquoted when the line terminator is "\r"; spreadsheets quote it.
+    quote_all = quote_all or any(_quote_first(row[0]) or "\n" in "".join(row) or
+                                 "\r" in "".join(row) for row in rows)
     text, _ = _write_csv(header, rows, terminator=terminator, bom=bom, comments=comments,
                          padding=padding, quote_all=quote_all)
     targets = parse_targets(text, "t.csv")

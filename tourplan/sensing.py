@@ -7,6 +7,13 @@ A segment seen from a target is described by the miss distance d >= 0 of its sup
 and the signed along-track coordinates s0 < s1 of its ends (s = 0 at the closest point of
 the line). The formulas are arranged so that nothing cancels catastrophically: the segment is
 split at s = 0 into one-sided pieces 0 <= a < b, on which every term is positive.
+
+Accuracy (tests/test_sensing.py, tests/test_numerics.py, against 120-digit mpmath): about
+1e-12 relative for given (d, s0, s1), from 1e-6 to 1e7 m and k from 1e-3 to 1e3 m, for
+grazing lines (d -> 0) and segments 1e12 m long. From coordinates, d and s carry absolute
+errors of a few eps times the coordinates' size (a line 1e7 m from the origin passing 1e-3 m
+from a target has d to about 1e-6 relative): that conditioning belongs to float64 inputs,
+not to these formulas.
 """
 
 from __future__ import annotations
@@ -31,10 +38,33 @@ _FAR_FIELD = 1.6e-3
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(16)
 
 
+def _log1p_square(q: np.ndarray) -> np.ndarray:
+    """ln(1 + q^2) for q >= 0, also where q^2 would overflow (inf at q = inf)."""
+    with np.errstate(over="ignore", divide="ignore"):
+        big = q > 1e8
+        safe = np.where(big, q, 1.0)
+        return np.where(big, 2.0 * np.log(safe) + np.log1p(1.0 / (safe * safe)),
+                        np.log1p(np.where(big, 0.0, q) ** 2))
+
+
 def rate(sensor: Sensor | str, k: np.ndarray | float, r: np.ndarray | float) -> np.ndarray:
-    """The dimensionless information rate f(r) (multiply by w for nats per second)."""
-    x = (np.asarray(k, dtype=float) / np.asarray(r, dtype=float)) ** 4
-    return np.log1p(x) if Sensor(sensor) is Sensor.SHANNON else x
+    """The dimensionless information rate f(r) (multiply by w for nats per second).
+
+    Finite wherever the model is: under shannon, ln(1 + (k/r)^4) stays exact where (k/r)^4
+    overflows (it is 4 ln(k/r) there); at r = 0 both models give inf, without a warning."""
+    k = np.asarray(k, dtype=float)
+    r = np.asarray(r, dtype=float)
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        q = k / r
+        if Sensor(sensor) is not Sensor.SHANNON:
+            return q**4
+        # Where k/r itself overflows (r subnormal), ln(k) - ln(r) still has all its digits.
+        log_q = np.where(np.isinf(q) & (r > 0), np.log(k) - np.log(np.where(r > 0, r, 1.0)),
+                         np.log(q))
+        big = q > 1e4
+        small = np.where(big, 0.0, q)
+        return np.where(big, 4.0 * log_q + np.log1p(1.0 / np.where(big, q, 1.0) ** 4),
+                        np.log1p(small**4))
 
 
 def _atan_over(x: np.ndarray) -> np.ndarray:
@@ -99,19 +129,25 @@ def _one_sided_shannon_far(k: np.ndarray, d: np.ndarray, a: np.ndarray,
     sigma = np.where(dv > 1e-8, np.sin(dv) / np.where(dv > 0, d[..., None], 1.0), v)
     x = (k[..., None] * sigma) ** 4
     log_ratio = np.where(x < 1e-12, 1.0 - 0.5 * x, np.log1p(x) / np.where(x > 0, x, 1.0))
-    return (half * (_GAUSS_WEIGHTS * k[..., None] ** 4 * sigma**2 * log_ratio)).sum(axis=-1)
+    return (half * (_GAUSS_WEIGHTS * (k[..., None] * sigma) ** 2 * k[..., None] ** 2
+                     * log_ratio)).sum(axis=-1)
 
 
-def _shannon_antiderivative(k: np.ndarray, d: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """G(s) with G' = ln(1 + k^4/(d^2+s^2)^2), from the factorisation r^4 + k^4 = |r^2 + i k^2|^2.
+def _shannon_antiderivative(k: np.ndarray, d: np.ndarray, s: np.ndarray
+                            ) -> tuple[np.ndarray, np.ndarray]:
+    """G(s) with G' = ln(1 + k^4/(d^2+s^2)^2), from the factorisation r^4 + k^4 = |r^2 + i k^2|^2,
+    and the size of its terms (G is rounded to a few ulps of that size, not of G itself).
 
     G(s) = s ln(1 + k^4/r^4) + 4 Re[alpha atan(s/alpha)] - 4 d atan(s/d), alpha = sqrt(d^2 + i k^2).
     """
     alpha = np.sqrt(d * d + 1j * k * k)
     r2 = d * d + s * s
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        log_term = np.where(r2 > 0, s * np.log1p(k**4 / (r2 * r2)), 0.0)
-    return log_term + 4.0 * (alpha * np.arctan(s / alpha)).real - 4.0 * d * np.arctan2(s, d)
+        log_term = np.where(r2 > 0, s * _log1p_square(k * k / r2), 0.0)
+        alpha_term = 4.0 * alpha * np.arctan(s / alpha)
+    d_term = 4.0 * d * np.arctan2(s, d)
+    size = np.abs(log_term) + np.abs(alpha_term) + np.abs(d_term)
+    return log_term + alpha_term.real - d_term, size
 
 
 def _gauss_in_s(k: np.ndarray, d: np.ndarray, a: np.ndarray, length: np.ndarray) -> np.ndarray:
@@ -122,16 +158,22 @@ def _gauss_in_s(k: np.ndarray, d: np.ndarray, a: np.ndarray, length: np.ndarray)
     s = a[..., None] + half * (_GAUSS_NODES + 1.0)
     r2 = d[..., None] ** 2 + s * s
     with np.errstate(divide="ignore", over="ignore"):
-        return (half * _GAUSS_WEIGHTS * np.log1p(k[..., None] ** 4 / (r2 * r2))).sum(axis=-1)
+        return (half * _GAUSS_WEIGHTS * _log1p_square(k[..., None] ** 2 / r2)).sum(axis=-1)
 
 
 def _one_sided_shannon_near(k: np.ndarray, d: np.ndarray, a: np.ndarray,
                             length: np.ndarray) -> np.ndarray:
-    """Closed form on a near-field piece, unless G(b) - G(a) would lose more than six digits
-    to rounding (a piece much shorter than sqrt(d^2 + k^2)): then Gauss-Legendre in s."""
-    closed = _shannon_antiderivative(k, d, a + length) - _shannon_antiderivative(k, d, a)
-    scale = np.abs(np.sqrt(d * d + 1j * k * k)) + d + 1e-300
-    return np.where(closed < 1e-6 * scale, _gauss_in_s(k, d, a, length), closed)
+    """Closed form on a near-field piece, unless G(b) - G(a) would lose more than four digits
+    to rounding: then Gauss-Legendre in s, which is exact to rounding there because such a
+    piece is shorter than its distance to the integrand's complex singularities (s = +-i d
+    and s^2 = -d^2 +- i k^2, at least min(hypot(d, a), max(d, k/sqrt 2)) away). Longer pieces
+    lose at most about 1e-12 relative to cancellation (checked against mpmath)."""
+    g_b, size_b = _shannon_antiderivative(k, d, a + length)
+    g_a, size_a = _shannon_antiderivative(k, d, a)
+    closed = g_b - g_a
+    clearance = np.minimum(np.hypot(d, a), np.maximum(d, k / np.sqrt(2.0)))
+    cancels = (closed < 1e-4 * (size_a + size_b)) & (length < clearance)
+    return np.where(cancels, _gauss_in_s(k, d, a, length), closed)
 
 
 def _one_sided(sensor: Sensor, k: np.ndarray, d: np.ndarray, a: np.ndarray,
@@ -198,16 +240,20 @@ def pass_capacity(sensor: Sensor | str, k: np.ndarray | float,
     """Integral of f along an infinite straight line at miss distance d.
 
     low-snr: pi k^4 / (2 d^3); shannon: 4 pi (Re sqrt(d^2 + i k^2) - d), written without
-    cancellation as 2 pi k^4 / ((sqrt(d^4+k^4) + d^2) (Re sqrt(d^2 + i k^2) + d)).
+    cancellation as 2 pi k^4 / ((sqrt(d^4+k^4) + d^2) (Re sqrt(d^2 + i k^2) + d)). Both are
+    evaluated in u = d / k (k times a function of u), so that k^4 and d^3 cannot overflow
+    where the result does not.
     """
     k = np.asarray(k, dtype=float)
     d = np.asarray(d, dtype=float)
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):
+        u = d / k
         if Sensor(sensor) is Sensor.LOW_SNR:
-            return np.pi * k**4 / (2.0 * d**3)
-        modulus = np.hypot(d * d, k * k)
-        re_alpha = np.sqrt(0.5 * (modulus + d * d))
-        return 2.0 * np.pi * k**4 / ((modulus + d * d) * (re_alpha + d))
+            return (0.5 * np.pi) * k / u**3
+        u2 = u * u
+        modulus = np.hypot(u2, 1.0)
+        re_alpha = np.sqrt(0.5 * (modulus + u2))
+        return 2.0 * np.pi * k / ((modulus + u2) * (re_alpha + u))
 
 
 def pass_through_capacity(k: np.ndarray | float) -> np.ndarray:
@@ -215,19 +261,48 @@ def pass_through_capacity(k: np.ndarray | float) -> np.ndarray:
     return 2.0 * np.pi * np.sqrt(2.0) * np.asarray(k, dtype=float)
 
 
+def _cube_root_ratio(k: float, c: float, needed: float) -> float:
+    """k (c k / needed)^(1/3), the low-snr radii, as a product of cube roots: neither k^4 nor
+    k / needed is formed, so it overflows only where the radius itself does."""
+    return float(k * np.cbrt(c * k) / np.cbrt(needed))
+
+
+# Beyond this many k the shannon radii equal the low-snr ones to rounding: ln(1 + x) = x (1 -
+# x/2 + ...) with x = (k/r)^4 < 1e-16 changes the collected integral by less than 1e-16.
+_FAR_RADIUS = 1e4
+
+
 def pass_radius(sensor: Sensor | str, k: float, needed: float) -> float:
     """Largest miss distance d at which an infinite straight pass collects `needed`
     (an integral of f, i.e. required nats / gain). 0 when even d = 0 is not enough (shannon)."""
     sensor = Sensor(sensor)
+    low_snr = _cube_root_ratio(k, 0.5 * np.pi, needed)
     if sensor is Sensor.LOW_SNR:
-        return float((np.pi * k**4 / (2.0 * needed)) ** (1.0 / 3.0))
+        return low_snr
     if needed >= float(pass_through_capacity(k)):
         return 0.0
-    upper = max(k, float((np.pi * k**4 / (2.0 * needed)) ** (1.0 / 3.0)))
-    while float(pass_capacity(sensor, k, upper)) > needed:
-        upper *= 2.0
-    return float(brentq(lambda d: float(pass_capacity(sensor, k, d)) - needed, 0.0, upper,
-                        xtol=1e-14 * upper, rtol=1e-14))
+    if not low_snr < _FAR_RADIUS * k:
+        return low_snr
+    # In u = d / k: the shannon pass collects less than the low-snr one at every d, so the
+    # root lies in [0, low_snr / k].
+    target = needed / k
+    upper = low_snr / k
+
+    def excess(u: float) -> float:
+        return float(pass_capacity(Sensor.SHANNON, 1.0, u)) - target
+
+    if excess(upper) >= 0.0:
+        return low_snr
+    return k * float(brentq(excess, 0.0, upper, xtol=1e-300, rtol=1e-15))
+
+
+def _head_on_tail(rho: float) -> float:
+    """Integral of ln(1 + t^-4) over t >= rho (k = 1), by the closed form on [rho, R] and the
+    series 1/(3 R^3) - 1/(14 R^7) beyond R = 1e6 max(1, rho)."""
+    far = 1e6 * max(1.0, rho)
+    piece = _one_sided(Sensor.SHANNON, np.array([1.0]), np.array([0.0]), np.array([rho]),
+                       np.array([far - rho]))[0]
+    return float(piece) + 1.0 / (3.0 * far**3) - 1.0 / (14.0 * far**7)
 
 
 def approach_radius(sensor: Sensor | str, k: float, needed: float) -> float:
@@ -235,18 +310,19 @@ def approach_radius(sensor: Sensor | str, k: float, needed: float) -> float:
     `needed` (an integral of f): the radius where a free-end tour may stop. low-snr:
     (k^4 / (3 needed))^(1/3). 0 when even reaching the target is not enough."""
     sensor = Sensor(sensor)
+    low_snr = _cube_root_ratio(k, 1.0 / 3.0, needed)
     if sensor is Sensor.LOW_SNR:
-        return float((k**4 / (3.0 * needed)) ** (1.0 / 3.0))
-    # Straight at the target: d = 0, from r out to a distance whose tail is below 1e-18 of it.
-    kk, zero = np.array([k]), np.array([0.0])
-
-    def collected(r: float) -> float:
-        far = np.array([1e6 * max(k, r)])
-        return float(_one_sided(Sensor.SHANNON, kk, zero, np.array([r]), far - r)[0])
-
-    if needed >= collected(0.0):
+        return low_snr
+    target = needed / k  # in t = r / k: the head-on tail collects k * _head_on_tail(r / k)
+    if target >= _head_on_tail(0.0):
         return 0.0
-    upper = max(k, float((k**4 / (3.0 * needed)) ** (1.0 / 3.0)))
-    while collected(upper) > needed:
-        upper *= 2.0
-    return float(brentq(lambda r: collected(r) - needed, 0.0, upper, xtol=1e-14 * upper))
+    if not low_snr < _FAR_RADIUS * k:
+        return low_snr
+    upper = low_snr / k  # shannon collects less than low-snr: the root lies in [0, upper]
+
+    def excess(t: float) -> float:
+        return _head_on_tail(t) - target
+
+    if excess(upper) >= 0.0:
+        return low_snr
+    return k * float(brentq(excess, 0.0, upper, xtol=1e-300, rtol=1e-15))

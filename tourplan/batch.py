@@ -281,9 +281,12 @@ def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iter
     count = workers if workers is not None else (os.cpu_count() or 1)
     if count < 1:
         raise InputError(f"workers must be >= 1, got {count}", column="workers")
+    # ":0": the scheduler's HTTP server (and dashboard, where bokeh is installed) on a free
+    # port, so that a second batch on the machine neither clashes nor warns.
     with LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
-        log.info("local cluster: %d worker processes at %s", count, cluster.scheduler_address)
+                      dashboard_address=":0") as cluster, Client(cluster) as client:
+        log.info("local cluster: %d worker processes at %s (dashboard %s)", count,
+                 cluster.scheduler_address, client.dashboard_link)
         yield client
 
 

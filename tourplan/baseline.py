@@ -43,7 +43,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .errors import InputError
+from .errors import InfeasibleError, InputError
+from .geometry import visibility_disks
 from .mission import Mission, Sensor
 from .sensing import approach_radius, pass_radius
 from .tours import Plan, Tour, make_plan
@@ -51,7 +52,11 @@ from .verify import collected_information
 
 __all__ = [
     "REGULARISATION",
+    "Comparison",
     "solve_baseline",
+    "compare",
+    "warm_start_plan",
+    "save_comparison_picture",
     "candidate_orders",
     "guess_paths",
     "turning",
@@ -626,8 +631,12 @@ def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
         x, duals, info = problem.solve(x, factors, smoothing)
         info["smoothing"] = smoothing
         solves.append(info)
-        if not info["success"]:
-            duals = None
+        if not info["success"]:  # this start is lost: do not spend a second run on it
+            paths = problem.paths(x)
+            plan = make_plan(mission, [Tour(vid, points) for vid, points in paths.items()])
+            info["mission_time"] = plan.mission_time
+            info["verified"] = plan.ok
+            return _Attempt(label, x, paths, plan, solves)
     for round_ in range(_CORRECTIONS + 1):
         x, duals, info = problem.solve(x, factors, multipliers=duals)
         paths = problem.paths(x)
@@ -651,7 +660,7 @@ def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
 
 def solve_baseline(mission: Mission, *, initial: Plan | None = None, starts: int = 3,
                    nodes: int = 100, refine: bool = True, seed: int = 0,
-                   max_iterations: int = 3000, time_limit: float | None = None) -> Plan:
+                   max_iterations: int = 500, time_limit: float | None = None) -> Plan:
     """The optimal-control baseline for a mission, verified by the exact integrator.
 
     starts: cold starts, one per visiting order, the best few by the cheap estimate (0 with an
@@ -692,6 +701,7 @@ def solve_baseline(mission: Mission, *, initial: Plan | None = None, starts: int
     wall = time.perf_counter() - began
     orders_found = visiting_orders(mission, final.paths)
     tours = [Tour(v.id, final.paths[v.id], orders_found[v.id]) for v in mission.vehicles]
+    disks = visibility_disks(mission)
     solver = {
         "name": "baseline",
         "method": "direct multiple shooting, exact unicycle flow per interval, IPOPT",
@@ -715,7 +725,8 @@ def solve_baseline(mission: Mission, *, initial: Plan | None = None, starts: int
     if not final.plan.ok:
         logger.warning("baseline: the best result does not verify (worst margin %.3g)",
                        final.plan.verification.worst_margin)
-    return make_plan(mission, tours, solver=solver)
+    return make_plan(mission, tours, clusters=disks.clusters, disk_radii=disks.radii,
+                     solver=solver)
 
 
 def turning(plan: Plan, radii: np.ndarray) -> dict[str, float]:
@@ -741,3 +752,92 @@ def turning(plan: Plan, radii: np.ndarray) -> dict[str, float]:
         inside += float(angles[within].sum())
         outside += float(angles[~within].sum())
     return {"inside": inside, "outside": outside}
+
+
+# ---------------------------------------------------------------------------------------------
+# Planner and baseline side by side
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """The planner's plan and the baseline's for one mission, with their wall times (s)."""
+
+    planner: Plan
+    baseline: Plan
+    planner_wall_time: float
+    baseline_wall_time: float
+
+    def rows(self) -> list[tuple[str, float, str, bool, float]]:
+        """(method, verified t_f, satisfied targets, verified, wall time) per method."""
+        out = []
+        for name, plan, wall in (("planner", self.planner, self.planner_wall_time),
+                                 ("baseline", self.baseline, self.baseline_wall_time)):
+            satisfied = f"{int(plan.verification.satisfied.sum())}/{len(plan.mission.targets)}"
+            out.append((name, plan.mission_time, satisfied, plan.ok, wall))
+        return out
+
+    @property
+    def gap(self) -> float:
+        """(planner t_f - baseline t_f) / baseline t_f: how much faster the baseline is."""
+        return (self.planner.mission_time - self.baseline.mission_time) / max(
+            self.baseline.mission_time, 1e-300)
+
+
+def compare(mission: Mission, *, time_limit: float = 10.0, iterations: int | None = None,
+            seed: int = 0, starts: int = 3, nodes: int = 100, refine: bool = True,
+            max_iterations: int = 500, loiter_radius: float | None = None) -> Comparison:
+    """Run the planner, then the baseline warm-started from its plan (plus `starts` cold
+    starts), on the same mission. time_limit and iterations are the planner's."""
+    from .planner import plan  # the planner is only needed here and for warm starts
+
+    began = time.perf_counter()
+    planned = plan(mission, time_limit=time_limit, iterations=iterations, seed=seed,
+                   loiter_radius=loiter_radius)
+    middle = time.perf_counter()
+    baseline = solve_baseline(mission, initial=planned, starts=starts, nodes=nodes,
+                              refine=refine, seed=seed, max_iterations=max_iterations)
+    return Comparison(planned, baseline, middle - began, time.perf_counter() - middle)
+
+
+def warm_start_plan(mission: Mission, *, time_limit: float = 10.0,
+                    iterations: int | None = None, seed: int = 0,
+                    loiter_radius: float | None = None) -> Plan | None:
+    """The planner's plan as a warm start, or None (logged) when the planner finds the
+    mission infeasible: the baseline then runs from cold starts only."""
+    from .planner import plan
+
+    try:
+        return plan(mission, time_limit=time_limit, iterations=iterations, seed=seed,
+                    loiter_radius=loiter_radius)
+    except InfeasibleError as error:
+        logger.warning("baseline: no warm start, the planner says: %s", error)
+        return None
+
+
+def save_comparison_picture(comparison: Comparison, path: str) -> None:
+    """One PNG with the planner's paths (left) and the baseline's (right), same axes."""
+    import matplotlib.pyplot as plt  # only when a picture is made
+
+    from .plotting import plot_plan
+
+    fig, axes = plt.subplots(1, 2, figsize=(15, 6.5))
+    try:
+        for ax, name, plan, wall in zip(
+                axes, ("planner", "baseline"), (comparison.planner, comparison.baseline),
+                (comparison.planner_wall_time, comparison.baseline_wall_time), strict=True):
+            verdict = "verified" if plan.ok else "NOT verified"
+            plot_plan(plan, ax, title=f"{name}: t_f = {plan.mission_time:.5g} s, {verdict}, "
+                      f"{wall:.3g} s wall")
+        # The same window on both sides, so the paths compare at a glance.
+        points = np.vstack([t.points for p in (comparison.planner, comparison.baseline)
+                            for t in p.tours] + [comparison.baseline.mission.positions])
+        low, high = points.min(axis=0), points.max(axis=0)
+        pad = 0.05 * max(float((high - low).max()), 1e-9)
+        for ax in axes:
+            ax.set_aspect("equal", adjustable="box")
+            ax.set_xlim(low[0] - pad, high[0] + pad)
+            ax.set_ylim(low[1] - pad, high[1] + pad)
+        fig.tight_layout()
+        fig.savefig(path, dpi=120)
+    finally:
+        plt.close(fig)

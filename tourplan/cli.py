@@ -157,6 +157,90 @@ def _batch_command(args: argparse.Namespace) -> int:
 # --- end batch ---
 
 
+# --- baseline and compare (issue 5); the logic is in tourplan.baseline ---
+def _baseline_settings(args: argparse.Namespace) -> dict:
+    return dict(starts=args.starts, nodes=args.nodes, refine=not args.no_refine, seed=args.seed,
+                max_iterations=args.max_iterations)
+
+
+def _baseline_command(args: argparse.Namespace) -> int:
+    from .baseline import solve_baseline, warm_start_plan
+    from .outputs import write_plan
+    from .report import table
+
+    mission = read_mission(args.targets, args.vehicles, args.sensor)
+    initial = None if args.cold else warm_start_plan(
+        mission, time_limit=args.time_limit, iterations=args.iterations, seed=args.seed)
+    result = solve_baseline(mission, initial=initial, **_baseline_settings(args))
+    write_plan(result, args.out, picture=not args.no_picture)
+    if not args.quiet:
+        print(plan_summary(result))
+        solver = result.solver
+        print(table(("start", "t_f s", "verified", "IPOPT runs", "iterations"),
+                    [(a["start"], float(a["mission_time"]), bool(a["verified"]),
+                      len(a["solves"]), sum(s["iterations"] for s in a["solves"]))
+                     for a in solver["attempts"]]))
+        print(f"best start: {solver['best_start']}; N = {solver['final_nodes']}; "
+              f"wall time {solver['wall_time']:.3g} s")
+        print(f"wrote {args.out}/waypoints.csv, plan.json, plan.geojson"
+              + ("" if args.no_picture else ", plan.png"))
+    if not result.ok:
+        print("tourplan: the baseline's best result does NOT verify (written anyway, marked "
+              "\"verified\": false in plan.json)", file=sys.stderr)
+        return EXIT_UNSATISFIED
+    return EXIT_OK
+
+
+def _compare_command(args: argparse.Namespace) -> int:
+    from .baseline import compare, save_comparison_picture
+    from .outputs import atomic_directory
+    from .report import table
+
+    mission = read_mission(args.targets, args.vehicles, args.sensor)
+    result = compare(mission, time_limit=args.time_limit, iterations=args.iterations,
+                     **_baseline_settings(args))
+    print(table(("method", "t_f s", "satisfied", "verified", "wall time s"), result.rows()))
+    print(f"the baseline is {100 * result.gap:.3g} % faster than the planner"
+          if result.gap >= 0 else
+          f"the planner is {-100 * result.gap:.3g} % faster than the baseline")
+    if args.out:
+        with atomic_directory(args.out) as staging:
+            (staging / "comparison.json").write_text(json.dumps({
+                "planner": {"mission_time": result.planner.mission_time,
+                            "verified": result.planner.ok,
+                            "wall_time": result.planner_wall_time},
+                "baseline": {"mission_time": result.baseline.mission_time,
+                             "verified": result.baseline.ok,
+                             "wall_time": result.baseline_wall_time,
+                             "solver": result.baseline.solver},
+                "gap": result.gap}, indent=2) + "\n", encoding="utf-8")
+            if not args.no_picture:
+                save_comparison_picture(result, str(staging / "comparison.png"))
+        print(f"wrote {args.out}/comparison.json"
+              + ("" if args.no_picture else ", comparison.png"))
+    return EXIT_OK if result.baseline.ok and result.planner.ok else EXIT_UNSATISFIED
+
+
+def _baseline_arguments(parser: argparse.ArgumentParser) -> None:
+    _mission_arguments(parser)
+    parser.add_argument("--nodes", type=int, default=100,
+                        help="shooting intervals per vehicle (default 100; refined to twice)")
+    parser.add_argument("--starts", type=int, default=3,
+                        help="cold starts: the best visiting orders by a cheap estimate "
+                        "(default 3)")
+    parser.add_argument("--no-refine", action="store_true",
+                        help="skip the second solve on the finer grid")
+    parser.add_argument("--max-iterations", type=int, default=500,
+                        help="IPOPT iterations per solve (default 500)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--time-limit", type=_positive_float, default=10.0,
+                        help="the planner's time limit, for the warm start (default 10)")
+    parser.add_argument("--iterations", type=int, default=None,
+                        help="the planner's fixed search budget instead of the clock")
+    parser.add_argument("--no-picture", action="store_true", help="skip the picture")
+# --- end baseline and compare ---
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="tourplan", description="Time-optimal exploration tours for teams of "
                      "vehicles with range-based sensors.")
@@ -242,6 +326,23 @@ def build_parser() -> argparse.ArgumentParser:
                               help="no progress bar or summary")
     batch_parser.set_defaults(run=_batch_command)
     # --- end batch ---
+
+    # --- baseline and compare (issue 5) ---
+    baseline_parser = commands.add_parser(
+        "baseline", help="the optimal-control baseline (CasADi/IPOPT), verified")
+    _baseline_arguments(baseline_parser)
+    baseline_parser.add_argument("--out", required=True, help="output folder")
+    baseline_parser.add_argument("--cold", action="store_true",
+                                 help="cold starts only (no warm start from the planner)")
+    baseline_parser.add_argument("-q", "--quiet", action="store_true", help="no summary")
+    baseline_parser.set_defaults(run=_baseline_command)
+    compare_parser = commands.add_parser(
+        "compare", help="planner and baseline side by side: t_f, satisfaction, wall time")
+    _baseline_arguments(compare_parser)
+    compare_parser.add_argument("--out", default=None,
+                                help="folder for comparison.json and comparison.png")
+    compare_parser.set_defaults(run=_compare_command)
+    # --- end baseline and compare ---
     return parser
 
 

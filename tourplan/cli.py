@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from . import __version__
-from .errors import InfeasibleError, InputError, TourplanError
+from .errors import InfeasibleError, InputError, SolverError, TourplanError
 from .mission import Sensor
 from .readers import read_mission, read_waypoints
 from .report import plan_summary, verification_table
@@ -74,6 +74,8 @@ def _plan_command(args: argparse.Namespace) -> int:
         result = plan_with_confidence(
             mission, args.confidence, time_limit=args.time_limit, iterations=args.iterations,
             seed=args.seed, loiter_radius=args.loiter_radius, progress=not args.quiet)
+    if not result.ok:  # the planner only returns verified plans; never write one that is not
+        raise SolverError("internal: the plan did not verify; nothing was written")
     write_plan(result, args.out, picture=not args.no_picture)
     if not args.quiet:
         print(plan_summary(result))
@@ -172,6 +174,8 @@ def _baseline_command(args: argparse.Namespace) -> int:
     initial = None if args.cold else warm_start_plan(
         mission, time_limit=args.time_limit, iterations=args.iterations, seed=args.seed)
     result = solve_baseline(mission, initial=initial, **_baseline_settings(args))
+    if not result.ok:  # the planner only returns verified plans; never write one that is not
+        raise SolverError("internal: the plan did not verify; nothing was written")
     write_plan(result, args.out, picture=not args.no_picture)
     if not args.quiet:
         print(plan_summary(result))

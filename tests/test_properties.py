@@ -1,0 +1,148 @@
+"""Every plan verifies (issue 7, part 2), and the same inputs give the same plan (part 3).
+
+Small random missions - both sensor models, clustered and spread targets, mixed fleets, fixed
+ends, turn radii - go through tourplan.planner.plan. Each emitted plan is checked from its
+points alone, by the independent integrator: every path starts at its vehicle's start and ends
+at its end when one is given, no target is dropped, and collected >= required. An
+InfeasibleError must name what failed. `make soak` (TOURPLAN_SOAK=1) runs thousands.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from tourplan import Mission, Sensor, Target, Vehicle
+from tourplan.errors import InfeasibleError
+from tourplan.outputs import waypoints_csv
+from tourplan.planner import plan
+from tourplan.verify import verify
+
+SOAK = bool(os.environ.get("TOURPLAN_SOAK"))
+EXAMPLES = 3000 if SOAK else 100
+PROPERTY = settings(max_examples=EXAMPLES, deadline=None, derandomize=not SOAK,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+
+@st.composite
+def missions(draw: st.DrawFn) -> Mission:
+    """A small mission: 1-6 targets, spread or in a cluster, 1-3 vehicles of mixed kinds."""
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    n = draw(st.integers(1, 6))
+    extent = 10 ** rng.uniform(0.5, 2.5)
+    clustered = draw(st.booleans())
+    centre = rng.uniform(-extent, extent, 2)
+    spread = extent * (0.05 if clustered else 1.0)
+    targets = tuple(
+        Target(f"t{i}", *(centre + rng.uniform(-spread, spread, 2)),
+               k=extent * 10 ** rng.uniform(-2.0, -0.5), info=10 ** rng.uniform(-1, 1))
+        for i in range(n))
+    vehicles = []
+    for j in range(draw(st.integers(1, 3))):
+        start = rng.uniform(-extent, extent, 2)
+        turn = extent * 0.05 if draw(st.booleans()) else 0.0
+        end = tuple(rng.uniform(-extent, extent, 2)) if draw(st.booleans()) else None
+        vehicles.append(Vehicle(f"v{j}", *start, speed=10 ** rng.uniform(-0.5, 1),
+                                bandwidth=10 ** rng.uniform(-0.5, 0.5), turn_radius=turn,
+                                end=end))
+    sensor = draw(st.sampled_from([Sensor.LOW_SNR, Sensor.SHANNON]))
+    return Mission(targets, tuple(vehicles), sensor)
+
+
+def check_plan(mission: Mission, result) -> None:
+    """The plan's promises, re-derived from its points by the integrator."""
+    paths = {tour.vehicle_id: np.asarray(tour.points) for tour in result.tours}
+    assert set(paths) <= set(mission.vehicle_index)
+    scale = mission.scale
+    for vehicle in mission.vehicles:
+        points = paths.get(vehicle.id)
+        if points is None:  # an unused vehicle stays where it is: it must not need an end
+            assert vehicle.end is None or np.hypot(vehicle.x - vehicle.end[0],
+                                                   vehicle.y - vehicle.end[1]) == 0
+            continue
+        assert np.all(np.isfinite(points))
+        assert tuple(points[0]) == vehicle.start
+        if vehicle.end is not None:
+            assert np.hypot(*(points[-1] - np.asarray(vehicle.end))) <= 1e-9 * scale
+    again = verify(mission, paths)
+    assert again.ok, again.end_errors
+    assert list(again.target_ids) == [t.id for t in mission.targets]  # nothing dropped
+    assert np.all(again.collected >= again.required * (1 - 1e-6))
+    assert result.verification.ok and result.mission_time == pytest.approx(again.mission_time)
+    served = [tid for tour in result.tours for tid in tour.target_ids]
+    assert set(served) <= set(mission.target_index)
+
+
+@PROPERTY
+@given(mission=missions())
+def test_every_emitted_plan_verifies(mission):
+    """Random small missions: a verified plan, or an InfeasibleError that says why."""
+    try:
+        result = plan(mission, time_limit=2.0, iterations=1, seed=0)
+    except InfeasibleError as error:
+        assert str(error).strip() and "\n" not in str(error)
+        return
+    check_plan(mission, result)
+
+
+def _determinism_mission() -> Mission:
+    rng = np.random.default_rng(7)
+    targets = tuple(Target(f"t{i}", *rng.uniform(0, 100, 2), k=rng.uniform(2, 6),
+                           info=rng.uniform(0.2, 2)) for i in range(12))
+    vehicles = (Vehicle("a", 0, 0, speed=2, bandwidth=1),
+                Vehicle("b", 100, 0, speed=1.5, bandwidth=1, turn_radius=3, end=(100, 100)))
+    return Mission(targets, vehicles, Sensor.SHANNON)
+
+
+def test_same_inputs_seed_and_iterations_give_identical_plans():
+    """With a deterministic budget (iterations), two runs give byte-identical waypoints."""
+    mission = _determinism_mission()
+    first = plan(mission, time_limit=30.0, iterations=3, seed=5)
+    second = plan(mission, time_limit=30.0, iterations=3, seed=5)
+    assert waypoints_csv(first) == waypoints_csv(second)
+    check_plan(mission, first)
+
+
+def _plan_in_a_new_process(folder: Path, out: str) -> dict[str, bytes]:
+    command = [sys.executable, "-m", "tourplan", "plan", str(folder / "targets.csv"),
+               "--vehicles", str(folder / "vehicles.csv"), "--out", str(folder / out),
+               "--iterations", "3", "--seed", "11", "--time-limit", "60", "--no-picture", "-q"]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "PYTHONHASHSEED": "random"})
+    assert done.returncode == 0, done.stderr
+    return {p.name: p.read_bytes() for p in sorted((folder / out).iterdir())}
+
+
+def test_the_cli_is_deterministic_across_processes(tmp_path):
+    """Two processes (different hash seeds), same files, seed and --iterations: the same
+    waypoints.csv and plan.geojson bytes, and plan.json equal up to the solver's wall time."""
+    mission = _determinism_mission()
+    (tmp_path / "targets.csv").write_text("id,x,y,k,info\n" + "".join(
+        f"{t.id},{t.x!r},{t.y!r},{t.k!r},{t.info!r}\n" for t in mission.targets))
+    (tmp_path / "vehicles.csv").write_text(
+        "id,x,y,speed,bandwidth,turn_radius,end_x,end_y\na,0,0,2,1,,,\nb,100,0,1.5,1,3,100,100\n")
+    first = _plan_in_a_new_process(tmp_path, "one")
+    second = _plan_in_a_new_process(tmp_path, "two")
+    assert first["waypoints.csv"] == second["waypoints.csv"]
+    assert first["plan.geojson"] == second["plan.geojson"]
+    one, two = (_without_wall_times(json.loads(files["plan.json"])) for files in (first, second))
+    assert one == two
+
+
+def _without_wall_times(value: object) -> object:
+    """The JSON value with every measured wall time (keys "wall...") left out, at any depth."""
+    if isinstance(value, dict):
+        return {key: _without_wall_times(item) for key, item in value.items()
+                if not key.startswith("wall")}
+    if isinstance(value, list):
+        return [_without_wall_times(item) for item in value]
+    return value

@@ -207,9 +207,9 @@ def segment_distances(centres: np.ndarray, polyline: np.ndarray) -> np.ndarray:
 
 def run_cetsp(*, instances: list[str] | None, time_limit: float, seed: int,
               commit: str | None, report: Report) -> tuple[list[dict], dict]:
-    """Close-enough TSP on the geometric layer: routing on close-enough costs
-    max(|c_i - c_j| - r_i - r_j, 0) from the depot, then the exact SOCP for the turning points
-    of that order; every disk must be touched by the closed polyline."""
+    """Close-enough TSP on the geometric layer (`solve_close_enough`; for older routing
+    modules: one routing on close-enough costs, then the SOCP for that order); every disk
+    must be touched by the closed polyline (checked here, on segments)."""
     module = routing_module(commit)
     warm_up(module)
     entries = _pick(read_best_known("cetsp"), instances or CETSP_DEFAULT, lambda e: e.instance)
@@ -218,14 +218,19 @@ def run_cetsp(*, instances: list[str] | None, time_limit: float, seed: int,
         instance = cetsp_instance(entry.instance)
         points, radii = instance.points, instance.radii
         assert radii is not None
-        costs = np.maximum(euclid_matrix(points) - radii[:, None] - radii[None, :], 0.0)
-        orders, wall, stats = _ours(module, costs, 1, time_limit, seed)
-        _check_partition(orders, len(points))
-        order = np.asarray(orders[0])
         depot = points[0]
         began = time.perf_counter()
-        turning = shortest_through_disks(depot, points[order], radii[order], depot)
-        refine_wall = time.perf_counter() - began
+        if hasattr(module, "solve_close_enough"):
+            tour = module.solve_close_enough(points[1:], radii[1:], depot,
+                                             time_limit=time_limit, seed=seed)
+            turning, stats = tour.points, tour.stats
+        else:  # routing layers from before solve_close_enough: one routing, one SOCP
+            costs = np.maximum(euclid_matrix(points) - radii[:, None] - radii[None, :], 0.0)
+            orders, _, stats = _ours(module, costs, 1, time_limit, seed)
+            _check_partition(orders, len(points))
+            order = np.asarray(orders[0])
+            turning = shortest_through_disks(depot, points[order], radii[order], depot)
+        wall = time.perf_counter() - began
         polyline = np.vstack([depot, turning, depot])
         ours = float(np.hypot(*np.diff(polyline, axis=0).T).sum())
         miss = segment_distances(points[1:], polyline) - radii[1:]
@@ -235,14 +240,15 @@ def run_cetsp(*, instances: list[str] | None, time_limit: float, seed: int,
         row = {"instance": entry.instance, "size": len(points) - 1, "vehicles": 1,
                "reference": entry.value, "reference_source": entry.source,
                "reference_status": entry.status, "ours": ours,
-               "gap_pct": _gap(ours, entry.value), "wall_s": wall + refine_wall,
-               "refine_wall_s": refine_wall, "max_coverage_excess_rel": max(worst, 0.0),
-               "routing_cost": float(stats.get("makespan", np.nan))}
+               "gap_pct": _gap(ours, entry.value), "wall_s": wall,
+               "max_coverage_excess_rel": max(worst, 0.0),
+               "passes": len(stats.get("lengths", [0])) - 1}
         rows.append(row)
         report(f"cetsp {number}/{len(entries)} {entry.instance}: {ours:.3f} "
                f"({row['gap_pct']:+.2f} %) in {row['wall_s']:.1f} s")
     settings = {"time_limit_s": time_limit, "seed": seed, "layer": "geometric: "
-                "routing on close-enough costs + shortest_through_disks (SOCP)",
+                "tourplan.routing.solve_close_enough (routing on close-enough costs, then "
+                "SOCP turning points and re-ordering through them, alternately)",
                 "depot": "start and end of the tour", "routing": commit or "current",
                 "coverage": "every disk touched by the closed polyline within 1e-6 r"}
     return rows, settings

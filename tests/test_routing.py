@@ -63,3 +63,32 @@ def test_iterations_make_routing_repeatable():
     first = solve_routing(problem, iterations=30, seed=3)
     second = solve_routing(problem, iterations=30, seed=3)
     assert first.orders == second.orders
+
+
+def test_close_enough_tour_reaches_the_far_disk_and_crosses_the_rest():
+    """Disks along a line: the optimal closed tour goes out to the far disk's edge and back
+    (2 x 19), touching the nearer disks in passing; every disk is touched."""
+    from tourplan.routing import solve_close_enough
+
+    centres = np.array([[20.0, 0.0], [10.0, 0.5], [5.0, -0.5], [15.0, 0.0]])
+    radii = np.ones(4)
+    tour = solve_close_enough(centres, radii, np.zeros(2), time_limit=1.0)
+    assert tour.length == pytest.approx(38.0, rel=1e-6)
+    ring = np.vstack([[0.0, 0.0], tour.points, [0.0, 0.0]])
+    a, b = ring[:-1], ring[1:]
+    for c, r in zip(centres, radii, strict=True):
+        t = np.clip(((c - a) * (b - a)).sum(1) / ((b - a) ** 2).sum(1).clip(1e-300), 0, 1)
+        assert np.hypot(*(a + t[:, None] * (b - a) - c).T).min() <= r * (1 + 1e-6)
+
+
+def test_single_vehicle_search_reaches_a_known_optimum():
+    """Points on a circle: the iterated local search finds the convex polygon (the optimum)
+    from a scrambled start."""
+    angles = np.random.default_rng(2).permutation(np.linspace(0, 2 * np.pi, 40, endpoint=False))
+    points = np.c_[np.cos(angles), np.sin(angles)] * 10
+    problem = RoutingProblem(_matrix(points), tuple(range(1, 40)), (0,), (0,), (1.0,))
+    orders, rounds = improve_min_max(problem, [list(range(1, 40))], time_limit=5.0,
+                                     max_moves=2000)
+    perimeter = 40 * 2 * 10 * np.sin(np.pi / 40)
+    assert route_times(problem, orders)[0] == pytest.approx(perimeter, rel=1e-9)
+    assert rounds > 0

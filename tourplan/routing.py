@@ -20,7 +20,8 @@ import numpy as np
 from numba import njit
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
-__all__ = ["RoutingProblem", "Routes", "solve_routing", "route_times", "improve_min_max"]
+__all__ = ["RoutingProblem", "Routes", "solve_routing", "route_times", "improve_min_max",
+           "CloseEnoughTour", "solve_close_enough"]
 
 log = logging.getLogger("tourplan")
 
@@ -29,7 +30,8 @@ _SPAN_COEFFICIENT = 100  # makespan weight against the sum of times (OR-Tools' m
 _SEARCH_SHARE = 0.3  # share of the time limit for OR-Tools when our improvement phase follows
 _MAX_COMPILED_ROUTE = 5000  # longer routes use the numpy fallback (a dense L x L local matrix)
 _SEED_MIX = 0x9E3779B97F4A7C15
-_THRESHOLD = 0.01  # record-to-record acceptance: makespan up to 1 % worse, falling to 0
+_THRESHOLD = 0.05  # record-to-record acceptance: makespan up to 5 % above the best, falling to 0
+_STALL_BASE, _STALL_PER_VISIT = 2000, 20  # ruin-and-recreate rounds without a new best
 
 
 @dataclass(frozen=True)
@@ -607,8 +609,9 @@ class _Search:
         orders[v].insert(e, node)
         times[v] = new_time
 
-    def round(self, threshold: float) -> bool:
-        """One ruin-and-recreate step; True when it improved the current solution."""
+    def round(self, threshold: float, record: float) -> bool:
+        """One ruin-and-recreate step, accepted when it improves the current solution or keeps
+        the makespan within `threshold` of the record; True when it improved."""
         orders = [list(o) for o in self.orders]
         times = self.times.copy()
         n = len(self.visits)
@@ -638,7 +641,7 @@ class _Search:
             orders[v] = _route_search(self.paths, v, orders[v], 0, 1, self.state)
             times[v] = self.paths.time(v, orders[v])
         new, old = _key(times), _key(self.times)
-        if new < old or new[0] <= old[0] * (1.0 + threshold):
+        if new < old or new[0] <= record * (1.0 + threshold):
             self.orders, self.times = orders, times
             return new < old
         return False
@@ -682,13 +685,13 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
     best_orders, best_key = [list(o) for o in search.orders], _key(search.times)
     horizon = budget if max_moves is not None else None
     started, stall = time.perf_counter(), 0
-    stall_limit = 2000 + 20 * len(problem.visits)
+    stall_limit = _STALL_BASE + _STALL_PER_VISIT * len(problem.visits)
     while rounds < budget and time.perf_counter() < deadline and stall < stall_limit:
         if horizon is not None:
             progress = rounds / max(1, horizon)
         else:
             progress = (time.perf_counter() - started) / max(1e-9, deadline - started)
-        search.round(_THRESHOLD * max(0.0, 1.0 - progress))
+        search.round(_THRESHOLD * max(0.0, 1.0 - progress), best_key[0])
         rounds += 1
         key = _key(search.times)
         if key < best_key:
@@ -720,3 +723,191 @@ def _transfers(problem: RoutingProblem, paths: _Paths, orders: list[list[int]],
             times[v] = paths.time(v, orders[v])
         moves += 1
     return orders, moves
+
+
+# --- close-enough tours ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CloseEnoughTour:
+    """A closed tour from a depot that touches every disk: the visiting order, the turning
+    point in each disk (in that order) and the tour length."""
+
+    order: tuple[int, ...]
+    points: np.ndarray
+    length: float
+    stats: dict = field(default_factory=dict)
+
+
+def _closed_length(depot: np.ndarray, points: np.ndarray) -> float:
+    ring = np.vstack([depot, points, depot])
+    return float(np.hypot(*np.diff(ring, axis=0).T).sum())
+
+
+def _to_segments(centres: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(len(centres), len(a)) distances from centres to the segments a[k] -> b[k]."""
+    ab = b - a
+    length2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    c = centres[:, None, :]
+    t = np.clip(((c - a) * ab).sum(axis=2) / length2, 0.0, 1.0)
+    return np.hypot(*(c - a - t[..., None] * ab).transpose(2, 0, 1))
+
+
+def _uncovered(centres: np.ndarray, radii: np.ndarray, ring: np.ndarray) -> np.ndarray:
+    """Indices of disks the closed polyline `ring` (first = last point) does not touch."""
+    out = []
+    for lo in range(0, len(centres), 512):
+        gap = _to_segments(centres[lo:lo + 512], ring[:-1], ring[1:]).min(axis=1)
+        out.extend(lo + np.flatnonzero(gap > radii[lo:lo + 512] * (1 + 1e-9) + 1e-12))
+    return np.asarray(out, dtype=int)
+
+
+def _drop_passed(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray,
+                 order: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Positions of `order` to keep: a disk whose turning point can be cut out (its two legs
+    replaced by the chord) while the tour still touches it and every disk near those legs is
+    dropped, the largest detours first. Returns a boolean mask over the order."""
+    ring = np.vstack([depot, points, depot])
+    keep = np.ones(len(order), dtype=bool)
+    prev_of = np.arange(-1, len(order) + 1)  # over ring indices: point i is ring[i + 1]
+    next_of = np.arange(1, len(order) + 3)
+    detour = (np.hypot(*(ring[1:-1] - ring[:-2]).T) + np.hypot(*(ring[2:] - ring[1:-1]).T)
+              - np.hypot(*(ring[2:] - ring[:-2]).T))
+    alive = np.ones(len(ring), dtype=bool)
+    for i in np.argsort(-detour, kind="stable"):
+        if detour[i] <= 1e-12:
+            break
+        k = i + 1
+        a, b = prev_of[k], next_of[k]
+        chord_a, chord_b = ring[a][None], ring[b][None]
+        # Disks touched by the two legs through point k are at risk; each must still be
+        # touched by the chord or by another leg of the tour.
+        legs_a = np.vstack([ring[a], ring[k]])
+        legs_b = np.vstack([ring[k], ring[b]])
+        near = _to_segments(centres, legs_a, legs_b).min(axis=1) <= radii * (1 + 1e-9)
+        risk = np.flatnonzero(near)
+        if len(risk):
+            live = np.flatnonzero(alive[:-1])
+            starts = ring[live]
+            ends = ring[next_of[live]]
+            others = (live != a) & (live != k)
+            d_other = _to_segments(centres[risk], starts[others], ends[others])
+            d_chord = _to_segments(centres[risk], chord_a, chord_b)[:, 0]
+            reach = np.minimum(d_other.min(axis=1) if d_other.shape[1] else np.inf, d_chord)
+            if (reach > radii[risk] * (1 - 1e-9)).any():
+                continue
+        keep[i] = False
+        alive[k] = False
+        next_of[a], prev_of[b] = b, a
+    return keep
+
+
+def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray, *,
+                       time_limit: float = 10.0, seed: int = 0, passes: int = 12
+                       ) -> CloseEnoughTour:
+    """The close-enough TSP: a shortest closed tour from `depot` that comes within radii[i]
+    of every centre (the routing half of the planner's disks, on its own).
+
+    A first order comes from `solve_routing` on close-enough costs (centre distance less both
+    radii, a lower bound on each leg). Then, alternately: the exact turning points of the
+    order (`tourplan.refine.shortest_through_disks`, a second-order cone program); disks the
+    tour crosses anyway lose their turning point (the tour is re-solved without them and any
+    disk left untouched is put back where it is cheapest); the order is re-optimised as a tour
+    through the remaining points (iterated local search). The best tour that touches every
+    disk is returned; `order` lists only the disks that have a turning point, the others are
+    crossed in passing. Half the time limit goes to the first order.
+    """
+    from .refine import shortest_through_disks  # refinement is the next stage; import late
+
+    started = time.perf_counter()
+    centres = np.asarray(centres, dtype=float).reshape(-1, 2)
+    radii = np.asarray(radii, dtype=float)
+    depot = np.asarray(depot, dtype=float)
+    n = len(centres)
+    if n == 0:
+        return CloseEnoughTour((), centres.copy(), 0.0, {})
+    nodes = np.vstack([depot, centres])
+    spans = np.hypot(*(nodes[:, None] - nodes[None]).transpose(2, 0, 1))
+    ring_radii = np.r_[0.0, radii]
+    costs = np.maximum(spans - ring_radii[:, None] - ring_radii[None, :], 0.0)
+    problem = RoutingProblem(costs, tuple(range(1, n + 1)), (0,), (0,), (1.0,))
+    routes = solve_routing(problem, time_limit=0.5 * time_limit, seed=seed)
+    state = _seed_state(seed)
+
+    def turning(order: np.ndarray) -> np.ndarray:
+        return shortest_through_disks(depot, centres[order], radii[order], depot)
+
+    def covering(order: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Put untouched disks back into the order (cheapest leg) until all are touched."""
+        for _ in range(20):
+            ring = np.vstack([depot, points, depot])
+            missing = _uncovered(centres, radii, ring)
+            if not len(missing):
+                return order, points
+            gaps = _to_segments(centres[missing], ring[:-1], ring[1:]) - radii[missing, None]
+            legs = gaps.argmin(axis=1)
+            order = list(order)
+            for leg, j in sorted(zip(legs.tolist(), missing.tolist(), strict=True),
+                                 reverse=True):
+                order.insert(leg, j)
+            order = np.asarray(order)
+            points = turning(order)
+        raise RuntimeError("close-enough tour: disks left untouched")  # pragma: no cover
+
+    history: list[float] = []
+
+    def alternate(order: np.ndarray, points: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        best = (_closed_length(depot, points), order, points)
+        for _ in range(passes):
+            if time.perf_counter() - started > time_limit:
+                break
+            keep = _drop_passed(centres, radii, depot, order, points)
+            if not keep.all():
+                order, points = covering(order[keep], turning(order[keep]))
+            # Re-order as a tour through the current turning points (node 0 = the depot).
+            ring = np.vstack([depot, points])
+            size = len(order)
+            d = np.hypot(*(ring[:, None] - ring[None]).transpose(2, 0, 1))
+            through = _Paths(RoutingProblem(d, tuple(range(1, size + 1)), (0,), (0,), (1.0,)))
+            kicks = int(min(20_000, 100 * size))
+            relabelled = _route_search(through, 0, list(range(1, size + 1)), kicks, kicks,
+                                       state)
+            candidate = order[np.asarray(relabelled) - 1]
+            if not np.array_equal(candidate, order):
+                order, points = covering(candidate, turning(candidate))
+            length = _closed_length(depot, points)
+            if length < best[0] * (1 - 1e-9):
+                best = (length, order, points)
+            else:
+                break
+        history.append(best[0])
+        return best
+
+    # Two starts: the close-enough routing order, and the tour through the centres.
+    starts = [np.asarray(routes.orders[0]) - 1]
+    centre_paths = _Paths(RoutingProblem(spans, tuple(range(1, n + 1)), (0,), (0,), (1.0,)))
+    starts.append(np.asarray(_route_search(centre_paths, 0, list(range(1, n + 1)),
+                                           int(min(20_000, 100 * n)), 10**9, state)) - 1)
+    best = min((alternate(*covering(o, turning(o))) for o in starts), key=lambda b: b[0])
+    kicks = 0
+    while time.perf_counter() - started < time_limit and len(best[1]) >= 8:
+        # Perturb the best order by a local double bridge, then alternate again from there.
+        order = best[1].copy()
+        size = len(order)
+        p1 = _xorshift(state) % (size - 3)
+        window = min(size - 1 - p1, 12)
+        if window >= 3:
+            p2 = p1 + 1 + _xorshift(state) % (window - 2)
+            p3 = p2 + 1 + _xorshift(state) % (p1 + window - p2 - 1)
+            order = np.concatenate([order[:p1 + 1], order[p2 + 1:p3 + 1], order[p1 + 1:p2 + 1],
+                                    order[p3 + 1:]])
+        kicks += 1
+        trial = alternate(*covering(order, turning(order)))
+        if trial[0] < best[0] * (1 - 1e-9):
+            best = trial
+    length, order, points = best
+    stats = {"routing": routes.stats, "lengths": history, "kicks": kicks,
+             "turning_points": len(order),
+             "wall_s": time.perf_counter() - started}
+    log.info("close-enough tour: %.6g after %d passes", length, len(history) - 1)
+    return CloseEnoughTour(tuple(int(i) for i in order), points, length, stats)

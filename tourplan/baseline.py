@@ -76,6 +76,13 @@ _CORRECTIONS = 3
 # start: it makes the Hessian positive in the heading directions, so that IPOPT does not fold
 # legs back and forth; the second solve, from its result, drops it (weight 0).
 _SMOOTHING = 1e-4
+# Cap of one interval's contribution, in requirements (see the transcription).
+_LEG_CAP = 100.0
+# In that first solve, the rate is regularised this many times more (eps_j = 0.3 x pass radius:
+# a leg through a target then collects at most ~40 times the requirement, not ~1e6 times).
+_COARSE_FACTOR = 30.0
+# In that first solve, headings stay within this many radians of the guess's.
+_HEADING_WINDOW = 0.5 * math.pi
 # Gauss-Legendre points per interval for the quadrature of the rate.
 _GAUSS_POINTS = 6
 # Weight of the mean vehicle time next to t_f in the objective: idle vehicles stop early.
@@ -205,14 +212,14 @@ def guess_paths(mission: Mission, order: Sequence[Sequence[int]]) -> dict[str, n
 
     A corner at a target is moved towards the inside of the turn by half the target's pass
     radius (a guess through the centres is where the regularised rate peaks, and IPOPT is slow
-    or fails from there); a straight-through corner is moved sideways. The last target of a
-    free-end vehicle is passed by the same offset and the path ends there. A vehicle with no
+    or fails from there); a straight-through corner is moved sideways. A free-end path ends
+    short of its last target, near its approach radius on the way in. A vehicle with no
     targets gets a short stub towards the targets' centroid.
     """
     paths = {}
     centroid = mission.positions.mean(axis=0)
     for vehicle, targets in zip(mission.vehicles, order, strict=True):
-        passes, _ = _radii(mission, vehicle.gain)
+        passes, approaches = _radii(mission, vehicle.gain)
         start = np.array(vehicle.start)
         if not targets:
             direction = _unit(centroid - start)
@@ -229,10 +236,16 @@ def guess_paths(mission: Mission, order: Sequence[Sequence[int]]) -> dict[str, n
             here = anchors[i]
             offset = _PULL * (passes[j] if passes[j] > 0 else mission.targets[j].k)
             back = _unit(anchors[i - 1] - here)
-            ahead = _unit(anchors[i + 1] - here) if i + 1 < len(anchors) else -back
-            inward = _unit(back + ahead)
-            if not inward.any():  # straight through (or a dead end): step sideways
-                inward = np.array([-back[1], back[0]]) if back.any() else np.array([0.0, 1.0])
+            if not back.any():
+                back = np.array([-1.0, 0.0])
+            side = np.array([-back[1], back[0]])
+            if i + 1 == len(anchors):  # the free end: stop short, on the way in
+                reach = approaches[j] if approaches[j] > 0 else offset
+                points.append(here + reach * (0.9 * back + 0.1 * side))
+                continue
+            inward = _unit(back + _unit(anchors[i + 1] - here))
+            if not inward.any():  # straight through: step sideways
+                inward = side
             points.append(here + offset * inward)
         if vehicle.end is not None:
             points.append(np.array(vehicle.end))
@@ -286,7 +299,9 @@ class _Transcription:
         self.mission = mission
         self.nodes = nodes
         self.scaling = scale = _scaling(mission)
-        self.eps = _regularisation(mission) / scale.length
+        fine = _regularisation(mission) / scale.length
+        self.eps2 = {False: fine**2, True: (fine * _COARSE_FACTOR) ** 2}
+        eps2 = ca.MX.sym("eps2", len(mission.targets))
         targets = (mission.positions - scale.origin) / scale.length
         k = mission.visibility / scale.length
         gauss_x, gauss_w = np.polynomial.legendre.leggauss(_GAUSS_POINTS)
@@ -355,7 +370,7 @@ class _Transcription:
             step = total / nodes
             controls = omega.T if turning else ca.DM.zeros(1, nodes)
             following, gathered = interval(xs[:-1].T, ys[:-1].T, psi[:nodes].T, controls,
-                                           ca.repmat(step, 1, nodes))
+                                           ca.repmat(step, 1, nodes), ca.repmat(eps2, 1, nodes))
             constraints += [xs[1:] - following[0, :].T, ys[1:] - following[1, :].T]
             c_lower += [0.0] * (2 * nodes)
             c_upper += [0.0] * (2 * nodes)
@@ -375,7 +390,11 @@ class _Transcription:
             info_slot = add(states, info_lo.ravel(order="F"), info_hi.ravel(order="F"))
             grid = ca.reshape(states, count, nodes + 1)
             per_requirement = ca.DM(vehicle.gain * scale.length / mission.required)
-            contribution = gathered * ca.repmat(per_requirement, 1, nodes)
+            raw = gathered * ca.repmat(per_requirement, 1, nodes)
+            # A smooth cap of one interval's share at _LEG_CAP requirements: a leg through a
+            # target (1e6 requirements and more, with derivatives to match) stays a tame
+            # number, while ordinary legs are changed by less than share / _LEG_CAP.
+            contribution = raw / (1 + raw / _LEG_CAP)
             constraints.append(ca.vec(grid[:, 1:] - grid[:, :-1] - contribution))
             c_lower += [0.0] * (count * nodes)
             c_upper += [0.0] * (count * nodes)
@@ -394,7 +413,7 @@ class _Transcription:
         c_lower += [0.0] * len(required)
         c_upper += [np.inf] * len(required)
         x = ca.vertcat(*variables)
-        self._contribution = ca.Function("contributions", [x], self._contributions)
+        self._contribution = ca.Function("contributions", [x, eps2], self._contributions)
         totals = ca.vertcat(*[x[layout.time] for layout in self.layouts])
         objective = (t_final + _IDLE_WEIGHT * ca.sum1(totals) / len(self.layouts)
                      + smoothing * nodes * ca.sumsqr(ca.vertcat(*bends)))
@@ -402,12 +421,12 @@ class _Transcription:
         self.lower, self.upper = np.concatenate(lower), np.concatenate(upper)
         self.g_lower = np.array(c_lower, dtype=float)
         self.g_upper = np.array(c_upper, dtype=float)
-        self.model_information = ca.Function("information", [x], [information])
+        self._information = ca.Function("information", [x, eps2], [information])
         options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                    "ipopt.max_iter": int(max_iterations), **_IPOPT}
         if time_limit is not None:
             options["ipopt.max_wall_time"] = float(time_limit)
-        nlp = {"x": x, "f": objective, "g": g, "p": ca.vertcat(factors, smoothing)}
+        nlp = {"x": x, "f": objective, "g": g, "p": ca.vertcat(factors, smoothing, eps2)}
         self.solver = ca.nlpsol("baseline", "ipopt", nlp, options)
         # Re-solves from a solution (defect correction, dropping the smoothing) start from its
         # multipliers with a small barrier parameter, so they stay at that local optimum.
@@ -420,28 +439,32 @@ class _Transcription:
         """(x, y, psi, omega, h) -> (the state after h, the integral of the rate on the way):
         the exact unicycle flow, an arc at turn rate omega or a straight leg at heading psi."""
         x0, y0, psi, omega, step = (ca.SX.sym(name) for name in ("x", "y", "psi", "omega", "h"))
+        eps2 = ca.SX.sym("eps2", len(k))
         leg = speed * step
         if turning:
             turn = omega * step
             chord = leg * _sinc(turn / 2)
             following = ca.vertcat(x0 + chord * ca.cos(psi + turn / 2),
                                    y0 + chord * ca.sin(psi + turn / 2), psi + turn)
-            gathered = self._arc_integral(x0, y0, psi, turn, leg, targets, k, tau, weights)
+            gathered = self._arc_integral(x0, y0, psi, turn, leg, targets, k, eps2, tau,
+                                          weights)
         else:
             dx, dy = leg * ca.cos(psi), leg * ca.sin(psi)
             following = ca.vertcat(x0 + dx, y0 + dy, psi)
-            gathered = self._straight_integral(x0, y0, dx, dy, leg, targets, k, tau, weights)
-        return ca.Function("interval", [x0, y0, psi, omega, step], [following, gathered])
+            gathered = self._straight_integral(x0, y0, dx, dy, leg, targets, k, eps2, tau,
+                                               weights)
+        return ca.Function("interval", [x0, y0, psi, omega, step, eps2],
+                           [following, gathered])
 
-    def _rate(self, px: ca.SX, py: ca.SX, targets: np.ndarray, k: np.ndarray) -> ca.SX:
+    def _rate(self, px: ca.SX, py: ca.SX, targets: np.ndarray, k: np.ndarray,
+              eps2: ca.SX) -> ca.SX:
         """The regularised rate at a point, about every target."""
-        r2 = (px - ca.DM(targets[:, 0])) ** 2 + (py - ca.DM(targets[:, 1])) ** 2 + ca.DM(
-            self.eps**2)
+        r2 = (px - ca.DM(targets[:, 0])) ** 2 + (py - ca.DM(targets[:, 1])) ** 2 + eps2
         value = ca.DM(k**4) / (r2 * r2)
         return ca.log1p(value) if self.mission.sensor is Sensor.SHANNON else value
 
     def _straight_integral(self, x0: ca.SX, y0: ca.SX, dx: ca.SX, dy: ca.SX, leg: ca.SX,
-                           targets: np.ndarray, k: np.ndarray, tau: np.ndarray,
+                           targets: np.ndarray, k: np.ndarray, eps2: ca.SX, tau: np.ndarray,
                            weights: np.ndarray) -> ca.SX:
         """Integral of the regularised rate along the leg from (x0, y0) by (dx, dy), |d| = leg."""
         if self.mission.sensor is Sensor.LOW_SNR:
@@ -450,7 +473,7 @@ class _Transcription:
             rx, ry = x0 - ca.DM(targets[:, 0]), y0 - ca.DM(targets[:, 1])
             s0 = rx * ux + ry * uy
             s1 = s0 + leg
-            dd = (rx * uy - ry * ux) ** 2 + ca.DM(self.eps**2)
+            dd = (rx * uy - ry * ux) ** 2 + eps2
             d = ca.sqrt(dd)
 
             def antiderivative(s: ca.SX) -> ca.SX:
@@ -459,11 +482,11 @@ class _Transcription:
             return ca.DM(k**4) * (antiderivative(s1) - antiderivative(s0))
         total = 0
         for t, w in zip(tau, weights, strict=True):
-            total = total + w * self._rate(x0 + t * dx, y0 + t * dy, targets, k)
+            total = total + w * self._rate(x0 + t * dx, y0 + t * dy, targets, k, eps2)
         return leg * total
 
     def _arc_integral(self, x0: ca.SX, y0: ca.SX, heading: ca.SX, turn: ca.SX, leg: ca.SX,
-                      targets: np.ndarray, k: np.ndarray, tau: np.ndarray,
+                      targets: np.ndarray, k: np.ndarray, eps2: ca.SX, tau: np.ndarray,
                       weights: np.ndarray) -> ca.SX:
         """Integral of the regularised rate along an arc, by Gauss-Legendre quadrature."""
         total = 0
@@ -471,7 +494,7 @@ class _Transcription:
             chord = leg * t * _sinc(turn * t / 2)
             px = x0 + chord * ca.cos(heading + turn * t / 2)
             py = y0 + chord * ca.sin(heading + turn * t / 2)
-            total = total + w * self._rate(px, py, targets, k)
+            total = total + w * self._rate(px, py, targets, k, eps2)
         return leg * total
 
     # -- guesses and solutions -----------------------------------------------------------------
@@ -503,24 +526,46 @@ class _Transcription:
         x0[self.final_slot] = max(finals)
         x0 = np.clip(x0, self.lower, self.upper)
         # Information states consistent with the guessed path.
-        for layout, contribution in zip(self.layouts, self._contribution.call([x0]), strict=True):
+        shares = self._contribution.call([x0, self.eps2[True]])
+        for layout, contribution in zip(self.layouts, shares, strict=True):
             gathered = np.asarray(contribution, dtype=float)
             states = np.concatenate([np.zeros((gathered.shape[0], 1)),
                                      np.cumsum(gathered, axis=1)], axis=1)
             x0[layout.information] = states.ravel(order="F")
         return x0
 
-    def solve(self, x0: np.ndarray, factors: np.ndarray, smoothing: float = 0.0, *,
+    def model_information(self, x: np.ndarray) -> np.ndarray:
+        """What the NLP's model (finely regularised) says the solution x collects, nats."""
+        return np.asarray(self._information(x, self.eps2[False]), dtype=float).ravel()
+
+    def solve(self, x0: np.ndarray, factors: np.ndarray, *, coarse: bool = False,
               multipliers: tuple[np.ndarray, np.ndarray] | None = None
               ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], dict]:
-        """One IPOPT run from x0 (and multipliers, for a warm start) with requirement factors
-        and a smoothing weight; returns the solution, its multipliers and IPOPT's report."""
+        """One IPOPT run from x0 (and multipliers, for a warm start) with requirement factors;
+        returns the solution, its multipliers and IPOPT's report.
+
+        coarse: the first solve from a cold start. It adds the smoothing term, regularises
+        the rate _COARSE_FACTOR times more (so that a leg through a target does not make
+        the constraint's derivatives explode), and keeps the headings within _HEADING_WINDOW
+        of x0's: from a guess, IPOPT's Newton steps in the headings can be huge (a heading
+        moves a node by only V h per radian) and fold legs over."""
         started = time.perf_counter()
         solver = self.solver if multipliers is None else self.warm_solver
         extra = {} if multipliers is None else {"lam_x0": multipliers[0],
                                                 "lam_g0": multipliers[1]}
-        result = solver(x0=x0, lbx=self.lower, ubx=self.upper, lbg=self.g_lower,
-                        ubg=self.g_upper, p=np.concatenate([factors, [smoothing]]), **extra)
+        lower, upper = self.lower.copy(), self.upper.copy()
+        if coarse:
+            for layout in self.layouts:
+                free = self.lower[layout.heading] < self.upper[layout.heading]
+                centre = x0[layout.heading]
+                lower[layout.heading] = np.where(free, centre - _HEADING_WINDOW,
+                                                 self.lower[layout.heading])
+                upper[layout.heading] = np.where(free, centre + _HEADING_WINDOW,
+                                                 self.upper[layout.heading])
+        parameters = np.concatenate([factors, [_SMOOTHING if coarse else 0.0],
+                                     self.eps2[coarse]])
+        result = solver(x0=x0, lbx=lower, ubx=upper, lbg=self.g_lower,
+                        ubg=self.g_upper, p=parameters, **extra)
         stats = solver.stats()
         info = {"status": str(stats.get("return_status")), "iterations": int(
             stats.get("iter_count", -1)), "success": bool(stats.get("success", False)),
@@ -620,23 +665,61 @@ class _Attempt:
         return (1, -self.plan.verification.worst_margin)
 
 
+def _verified(problem: _Transcription, x: np.ndarray, info: dict) -> tuple[dict, Plan]:
+    """The paths of solution x and what the verifier says about them (noted in info)."""
+    paths = problem.paths(x)
+    plan = make_plan(problem.mission, [Tour(vid, points) for vid, points in paths.items()])
+    info["mission_time"] = plan.mission_time
+    info["verified"] = plan.ok
+    return paths, plan
+
+
 def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
-                 smoothing: float = 0.0) -> _Attempt:
-    """Solve from x0; while the verified paths miss a target, correct its requirement."""
+                 coarse: bool = False) -> _Attempt:
+    """Solve from x0, then correct the requirements of the model by what the verifier says.
+
+    After each solve, a target whose exact information is short, or (its constraint being
+    active) more than 3 margins over, gets its requirement in the NLP scaled by model/exact,
+    and the NLP is solved again from its own solution and multipliers. The best verified
+    round is kept (the last one when none verifies).
+    """
     mission = problem.mission
+    required = mission.required
     factors = np.full(len(mission.targets), 1.0 + _MARGIN)
-    solves = []
+    solves: list[dict] = []
     x, duals = x0, None
-    if smoothing > 0:
-        x, duals, info = problem.solve(x, factors, smoothing)
-        info["smoothing"] = smoothing
+    if coarse:
+        x, duals, info = problem.solve(x, factors, coarse=True)
+        info["coarse"] = True
         solves.append(info)
-        if not info["success"]:  # this start is lost: do not spend a second run on it
-            paths = problem.paths(x)
-            plan = make_plan(mission, [Tour(vid, points) for vid, points in paths.items()])
-            info["mission_time"] = plan.mission_time
-            info["verified"] = plan.ok
+        if not info["success"]:  # this start is lost: do not spend more runs on it
+            paths, plan = _verified(problem, x, info)
             return _Attempt(label, x, paths, plan, solves)
+    best: _Attempt | None = None
+    for round_ in range(_CORRECTIONS + 1):
+        x, duals, info = problem.solve(x, factors, multipliers=duals)
+        paths, plan = _verified(problem, x, info)
+        solves.append(info)
+        logger.info("baseline %s (N=%d, round %d): %s after %d iterations, t_f=%.6g, %s",
+                    label, problem.nodes, round_, info["status"], info["iterations"],
+                    plan.mission_time, "verified" if plan.ok else "NOT verified")
+        attempt = _Attempt(label, x, paths, plan, solves)
+        if best is None or attempt.key < best.key or not best.plan.ok:
+            best = attempt
+        if plan.verification.end_errors or not info["success"]:
+            break
+        exact = plan.verification.collected
+        model = problem.model_information(x)
+        active = model <= required * factors * (1.0 + 1e-6)
+        off = (exact < required) | (active & (exact > required * (1.0 + 3 * _MARGIN)))
+        if not off.any():
+            break
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(exact > 0, model / exact, 2.0)
+        factors = np.where(off, ratio * (1.0 + _MARGIN), factors)
+    assert best is not None
+    best.solves = solves
+    return best
     for round_ in range(_CORRECTIONS + 1):
         x, duals, info = problem.solve(x, factors, multipliers=duals)
         paths = problem.paths(x)
@@ -651,7 +734,7 @@ def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
         short = exact < mission.required
         if plan.verification.end_errors or not short.any() or not info["success"]:
             break
-        model = np.asarray(problem.model_information(x), dtype=float).ravel()
+        model = problem.model_information(x)
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = np.where(exact > 0, model / exact, 2.0)
         factors = np.where(short, np.maximum(factors, ratio * (1.0 + _MARGIN)), factors)
@@ -687,7 +770,7 @@ def solve_baseline(mission: Mission, *, initial: Plan | None = None, starts: int
     for order in orders:
         label = " | ".join(",".join(ids[j] for j in route) or "-" for route in order)
         guesses.append((f"order {label}", guess_paths(mission, order)))
-    attempts = [_solve_start(problem, problem.guess(paths), label, smoothing=_SMOOTHING)
+    attempts = [_solve_start(problem, problem.guess(paths), label, coarse=True)
                 for label, paths in guesses]
     best = min(attempts, key=lambda a: a.key)
     final, refinement = best, None

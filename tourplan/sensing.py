@@ -18,7 +18,10 @@ not to these formulas.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit, prange, vectorize
 from scipy.optimize import brentq
 
 from .mission import Sensor
@@ -26,6 +29,7 @@ from .mission import Sensor
 __all__ = [
     "rate",
     "segment_integrals",
+    "polyline_low_snr",
     "pass_capacity",
     "pass_radius",
     "pass_through_capacity",
@@ -73,36 +77,90 @@ def _atan_over(x: np.ndarray) -> np.ndarray:
         return np.where(np.abs(x) < 1e-8, 1.0 - x * x / 3.0, np.arctan(x) / x)
 
 
-def _t_minus_sin_over_t3(t: np.ndarray) -> np.ndarray:
-    """(t - sin t) / t^3, by its series where the direct form would cancel."""
-    t2 = t * t
-    series = 1 / 6 - t2 * (1 / 120 - t2 * (1 / 5040 - t2 * (1 / 362880 - t2 / 39916800)))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        direct = (t - np.sin(t)) / (t2 * t)
-    return np.where(t < 0.05, series, direct)
-
-
-def _one_sided_low_snr(d: np.ndarray, a: np.ndarray, length: np.ndarray) -> np.ndarray:
+@njit(cache=True, error_model="numpy")
+def _low_snr_piece(d: float, a: float, length: float) -> float:
     """Integral of 1/(d^2+s^2)^2 over 0 <= a <= s <= b = a + length, without cancellation.
 
     With psi the angle between the line and the direction to the target, the integral is
     (1/(2 d^3)) [(dphi - sin dphi) + 2 sin^2((psi_a + psi_b)/2) sin dphi], dphi = psi_a - psi_b;
     both brackets are written so that d^3 divides out exactly (it stays finite as d -> 0).
+    Compiled: the verifier evaluates it for every segment-target pair.
     """
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        b = a + length
-        rho_a = np.hypot(d, a)
-        rho_b = np.hypot(d, b)
-        denom = d * d + a * b
-        x = d * length / denom
-        dphi = np.arctan(x)
-        dphi_over_d = _atan_over(x) * length / denom
-        first = dphi_over_d**3 * _t_minus_sin_over_t3(dphi)
-        rho_ab = rho_a * rho_b
-        second = ((d * d + a * a + b * b) / (rho_ab + a * b) + 1.0) * length / (rho_ab * rho_ab)
-        result = 0.5 * (first + second)
-    through = (a == 0) & (d == 0) & (length > 0)
-    return np.where(length == 0, 0.0, np.where(through, np.inf, result))
+    if length <= 0.0:
+        return 0.0
+    if a == 0.0 and d == 0.0:
+        return math.inf  # a segment that starts at (or runs through) the target
+    b = a + length
+    denom = d * d + a * b
+    x = d * length / denom
+    if x < 1e-2:  # atan(x)/x by its series (error below x^8/9 < 1e-17): far pairs, the most
+        x2 = x * x
+        atan_over = 1.0 - x2 * (1 / 3 - x2 * (1 / 5 - x2 / 7))
+        dphi = x * atan_over
+    else:
+        dphi = math.atan(x)
+        atan_over = dphi / x
+    dphi_over_d = atan_over * length / denom
+    t2 = dphi * dphi
+    if dphi < 0.05:  # (t - sin t) / t^3 by its series where the direct form would cancel
+        ratio = 1 / 6 - t2 * (1 / 120 - t2 * (1 / 5040 - t2 * (1 / 362880 - t2 / 39916800)))
+    else:
+        ratio = (dphi - math.sin(dphi)) / (t2 * dphi)
+    rho_ab = math.hypot(d, a) * math.hypot(d, b)
+    second = ((d * d + a * a + b * b) / (rho_ab + a * b) + 1.0) * length / (rho_ab * rho_ab)
+    return 0.5 * (dphi_over_d**3 * ratio + second)
+
+
+@vectorize(["float64(float64, float64, float64)"], cache=True)
+def _one_sided_low_snr(d: float, a: float, length: float) -> float:
+    """_low_snr_piece as a ufunc, for arrays."""
+    return _low_snr_piece(d, a, length)
+
+
+@njit(cache=True, error_model="numpy")
+def _low_snr_segment(sx: float, sy: float, ex: float, ey: float, tx: float, ty: float,
+                     k: float) -> float:
+    """Integral of k^4/r^4 along the segment (sx, sy) -> (ex, ey) about the target (tx, ty):
+    the same split and the same end coordinates as `segment_integrals`."""
+    dx, dy = ex - sx, ey - sy
+    length = math.hypot(dx, dy)
+    if length == 0.0:
+        return 0.0
+    ux, uy = dx / length, dy / length
+    rx, ry = sx - tx, sy - ty
+    s0 = rx * ux + ry * uy
+    s1 = (ex - tx) * ux + (ey - ty) * uy
+    d = abs(rx * uy - ry * ux)
+    behind = length if s1 <= 0.0 else max(0.0, -s0)
+    ahead = length if s0 >= 0.0 else max(0.0, s1)
+    k2 = k * k
+    return k2 * k2 * (_low_snr_piece(d, max(0.0, -s1), behind)
+                      + _low_snr_piece(d, max(0.0, s0), ahead))
+
+
+@njit(cache=True, error_model="numpy")
+def _low_snr_matrix(starts: np.ndarray, ends: np.ndarray, targets: np.ndarray,
+                    k: np.ndarray) -> np.ndarray:
+    out = np.empty((starts.shape[0], targets.shape[0]))
+    for i in range(starts.shape[0]):
+        for j in range(targets.shape[0]):
+            out[i, j] = _low_snr_segment(starts[i, 0], starts[i, 1], ends[i, 0], ends[i, 1],
+                                         targets[j, 0], targets[j, 1], k[j])
+    return out
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def polyline_low_snr(points: np.ndarray, targets: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """Integral of k^4/r^4 along a whole polyline about each target, shape (n,): the sums of
+    `segment_integrals` over its segments, without forming the (segments x targets) matrix."""
+    out = np.zeros(targets.shape[0])
+    for j in prange(targets.shape[0]):
+        total = 0.0
+        for i in range(points.shape[0] - 1):
+            total += _low_snr_segment(points[i, 0], points[i, 1], points[i + 1, 0],
+                                      points[i + 1, 1], targets[j, 0], targets[j, 1], k[j])
+        out[j] = total
+    return out
 
 
 def _inverse_angle(d: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -212,6 +270,9 @@ def segment_integrals(sensor: Sensor | str, starts: np.ndarray, ends: np.ndarray
     ends = np.asarray(ends, dtype=float).reshape(-1, 2)
     targets = np.asarray(targets, dtype=float).reshape(-1, 2)
     k = np.broadcast_to(np.asarray(k, dtype=float), (targets.shape[0],))
+    if sensor is Sensor.LOW_SNR:
+        return _low_snr_matrix(np.ascontiguousarray(starts), np.ascontiguousarray(ends),
+                               np.ascontiguousarray(targets), np.ascontiguousarray(k))
     delta = ends - starts
     length = np.hypot(delta[:, 0], delta[:, 1])
     safe = np.where(length > 0, length, 1.0)

@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 
 from .errors import InputError
 from .mission import Mission, Sensor
-from .sensing import rate, segment_integrals
+from .sensing import polyline_low_snr, rate, segment_integrals
 
 __all__ = [
     "SATISFACTION_TOLERANCE",
@@ -47,6 +47,10 @@ def collected_information(sensor: Sensor | str, points: np.ndarray, gain: float,
     total = np.zeros(len(targets))
     if len(points) < 2:
         return total
+    if Sensor(sensor) is Sensor.LOW_SNR:  # compiled, without the (segments x targets) matrix
+        return gain * polyline_low_snr(np.ascontiguousarray(points),
+                                       np.ascontiguousarray(targets),
+                                       np.ascontiguousarray(k, dtype=float))
     chunk = max(1, _PAIRS_PER_CHUNK // max(1, len(targets)))
     for lo in range(0, len(points) - 1, chunk):
         hi = min(len(points) - 1, lo + chunk)

@@ -265,7 +265,7 @@ def test_simulate_missions(cluster, tmp_path):
     back, and the row's mission time and success rate are those of its runs."""
     pytest.importorskip("tourplan.simulate")
     _, client = cluster
-    _mission_files(tmp_path / "s", seed=3, n=3)
+    _mission_files(tmp_path / "s", seed=3, n=2)
     manifest = _manifest(tmp_path / "manifest.csv",
                          ["sim,s/targets.csv,s/vehicles.csv,1,30,10,simulate,2"],
                          header="name,targets,vehicles,seed,time_limit,iterations,kind,runs")

@@ -488,12 +488,11 @@ def run(items: Iterable[BatchItem], client: Client | None = None, *,
         if tasks and client is None:
             client = stack.enter_context(connect(scheduler, workers=workers))
         pending = {}
-        for name, task in tasks.items():
-            future = client.submit(_run_task, task, key=f"tourplan-{name}-{uuid.uuid4().hex}",
-                                   pure=False)
-            pending[future] = name
         last_save = time.perf_counter()
         try:
+            for name, task in tasks.items():
+                key = f"tourplan-{name}-{uuid.uuid4().hex}"
+                pending[client.submit(_run_task, task, key=key, pure=False)] = name
             for future in as_completed(list(pending)) if pending else ():
                 name = pending.pop(future)
                 task = tasks[name]
@@ -506,9 +505,10 @@ def run(items: Iterable[BatchItem], client: Client | None = None, *,
                     save()
                     last_save = time.perf_counter()
         finally:
-            if pending:  # interrupted: stop what is left, keep what is done
-                client.cancel(list(pending))
             save(final=not pending)
+            if pending:  # interrupted: keep what is done, stop what is left
+                with contextlib.suppress(Exception):  # the cluster may be gone already
+                    client.cancel(list(pending))
     settings = {"missions": len(items), "ran": len(tasks), "time_limit": time_limit,
                 "wall_s": time.perf_counter() - started}
     ordered = tuple(rows[i.name] for i in items if i.name in rows)

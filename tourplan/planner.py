@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from scipy.spatial.distance import cdist
 
 from .errors import InfeasibleError
 from .geometry import visibility_disks
@@ -221,8 +222,10 @@ def _routing_problem(mission: Mission, state: _State, shrink: float) -> RoutingP
     ends = np.array([mission.vehicles[i].end for i in fixed]).reshape(-1, 2)
     points = np.vstack([mission.positions, starts, ends])
     radii = shrink * np.concatenate([state.radii, np.zeros(m + len(fixed))])
-    distances = np.hypot(*(points[:, None, :] - points[None, :, :]).transpose(2, 0, 1))
-    distances = np.maximum(distances - radii[:, None] - radii[None, :], 0.0)
+    distances = cdist(points, points)  # no (N, N, 2) temporary: 10,000 targets fit
+    distances -= radii[:, None]
+    distances -= radii[None, :]
+    np.maximum(distances, 0.0, out=distances)
     service = np.concatenate([state.loiter_sweep * state.loiter_radius,
                               np.zeros(m + len(fixed))])
     end_nodes = [None] * m

@@ -258,6 +258,18 @@ def read_manifest(path: str | Path) -> list[BatchItem]:
     return parse_manifest(read_text(path), path.absolute().parent, str(path))
 
 
+class _QuietDistributed:
+    """Raise the "distributed" logger to WARNING for a while (restored afterwards)."""
+
+    def __enter__(self) -> None:
+        self.logger = logging.getLogger("distributed")
+        self.level = self.logger.level
+        self.logger.setLevel(max(self.level, logging.WARNING))
+
+    def __exit__(self, *exc: object) -> None:
+        self.logger.setLevel(self.level)
+
+
 @contextlib.contextmanager
 def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iterator[Client]:
     """A client of the scheduler at `scheduler`, or of a LocalCluster of `workers` processes
@@ -282,8 +294,10 @@ def connect(scheduler: str | None = None, *, workers: int | None = None) -> Iter
     if count < 1:
         raise InputError(f"workers must be >= 1, got {count}", column="workers")
     # ":0": the scheduler's HTTP server (and dashboard, where bokeh is installed) on a free
-    # port, so that a second batch on the machine neither clashes nor warns.
-    with LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
+    # port, so that a second batch on the machine neither clashes nor warns. The in-process
+    # scheduler logs at INFO; that is shown only when tourplan's own INFO messages are.
+    quiet = _QuietDistributed() if not log.isEnabledFor(logging.INFO) else contextlib.nullcontext()
+    with quiet, LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
                       dashboard_address=":0") as cluster, Client(cluster) as client:
         log.info("local cluster: %d worker processes at %s (dashboard %s)", count,
                  cluster.scheduler_address, client.dashboard_link)

@@ -301,3 +301,16 @@ def test_run_starts_its_own_local_cluster(tmp_path):
                      **FAST)
     result = run([item], workers=1)
     assert result.counts() == {"ok": 1} and result.out is None
+
+
+def test_unexpected_failure_is_a_row_not_a_crash(tmp_path):
+    """An exception nobody planned for (here an unknown sensor slipping past validation)
+    comes back as status error with its type and message, on the worker's side."""
+    from tourplan.batch import _run_task, _Task
+
+    targets, vehicles = _mission_files(tmp_path / "x", seed=1, n=2)
+    task = _Task("x", "plan", "radar", 0, 30.0, 10, 1, str(targets), targets.read_text(),
+                 str(vehicles), vehicles.read_text(), files=False, pictures=False)
+    outcome = _run_task(task)
+    assert outcome["status"] == "error" and outcome["error"].startswith("ValueError")
+    assert outcome["files"] == {} and outcome["wall_s"] >= 0

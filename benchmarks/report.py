@@ -111,6 +111,16 @@ def summary(key: str, rows: list[dict]) -> dict:
         if plain:
             out.update(ortools_mean_gap_pct=statistics.fmean(plain),
                        ortools_max_gap_pct=max(plain))
+    if base == "scaling":
+        orders = []
+        for field, label in (("wall_s", "plan+verify"), ("verify_s", "verify alone")):
+            points = [(r["size"], r[field]) for r in rows if r.get(field) and r["size"] >= 200]
+            if len({p[0] for p in points}) >= 2:
+                slope = np.polyfit(np.log([p[0] for p in points]),
+                                   np.log([p[1] for p in points]), 1)[0]
+                orders.append(f"{label} time ~ n^{slope:.2f}")
+        if orders:
+            out["order"] = "; ".join(orders)
     if base == "control" and rows:
         ok = [r for r in rows if r.get("tf_ratio") is not None]
         if ok:

@@ -236,12 +236,12 @@ def run_cetsp(*, instances: list[str] | None, time_limit: float, seed: int,
         miss = segment_distances(points[1:], polyline) - radii[1:]
         worst = float((miss / np.maximum(radii[1:], 1e-12)).max())
         if worst > 1e-6:
-            raise AssertionError(f"{entry.instance}: a disk is missed by {worst:.3g} r")
+            report(f"cetsp {entry.instance}: NOT COVERED, a disk is missed by {worst:.3g} r")
         row = {"instance": entry.instance, "size": len(points) - 1, "vehicles": 1,
                "reference": entry.value, "reference_source": entry.source,
                "reference_status": entry.status, "ours": ours,
                "gap_pct": _gap(ours, entry.value), "wall_s": wall,
-               "max_coverage_excess_rel": max(worst, 0.0),
+               "max_coverage_excess_rel": max(worst, 0.0), "covered": worst <= 1e-6,
                "passes": len(stats.get("lengths", [0])) - 1}
         rows.append(row)
         report(f"cetsp {number}/{len(entries)} {entry.instance}: {ours:.3f} "

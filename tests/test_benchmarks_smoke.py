@@ -67,3 +67,25 @@ def test_routing_suites_smoke(tmp_path, argv):
     assert "time_limit_s" in suite["settings"] and suite["environment"]["versions"]
     assert (tmp_path / "RESULTS.md").read_text().count(row["instance"]) >= 1
     assert (tmp_path / f"{argv[0]}_gaps.png").stat().st_size > 0
+
+
+def test_control_suite_smoke():
+    """Planner vs. baseline on one mission with a tiny baseline budget: a row with both."""
+    from benchmarks.control_suite import random_mission, run_control
+
+    assert random_mission(3, seed=1) == random_mission(3, seed=1)
+    rows, settings = run_control(count=1, time_limit=0.5, seed=0, report=lambda _: None,
+                                 starts=1, nodes=8, max_iterations=20, baseline_time_limit=5)
+    if settings.get("skipped"):
+        pytest.skip(settings["skipped"])
+    assert rows[0]["planner_verified"] and rows[0]["planner_tf"] > 0
+    assert "baseline_wall_s" in rows[0]
+
+
+def test_scaling_suite_smoke():
+    """One small size in a child process: times, peak memory and a verified plan."""
+    from benchmarks.scaling_suite import run_scaling
+
+    rows, _ = run_scaling(sizes=[(20, 2)], time_limit=0.5, seed=0, report=lambda _: None)
+    assert rows[0]["status"] == "verified", rows[0]["status"]
+    assert rows[0]["peak_rss_mb"] > 0 and rows[0]["verify_s"] > 0

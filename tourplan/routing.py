@@ -30,6 +30,7 @@ _SPAN_COEFFICIENT = 100  # makespan weight against the sum of times (OR-Tools' m
 _SEARCH_SHARE = 0.3  # share of the time limit for OR-Tools when our improvement phase follows
 _MAX_COMPILED_ROUTE = 5000  # longer routes use the numpy fallback (a dense L x L local matrix)
 _SEED_MIX = 0x9E3779B97F4A7C15
+_ORTOOLS_MAX_NODES = 2500  # above this, OR-Tools' dense transit matrices cost too much memory
 _THRESHOLD = 0.05  # record-to-record acceptance: makespan up to 5 % above the best, falling to 0
 _STALL_BASE, _STALL_PER_VISIT = 2000, 20  # ruin-and-recreate rounds without a new best
 
@@ -106,7 +107,15 @@ def solve_routing(problem: RoutingProblem, *, time_limit: float = 10.0,
         orders = tuple(() for _ in problem.starts)
         return Routes(orders, route_times(problem, orders), {"solver": "none"})
     search_share = _SEARCH_SHARE if improve else 1.0
-    orders, ortools_stats = _ortools_routes(problem, time_limit * search_share, iterations)
+    if len(problem.distances) > _ORTOOLS_MAX_NODES:
+        orders, ortools_stats = _insertion_routes(problem), {"skipped": "too many nodes"}
+    else:
+        try:
+            orders, ortools_stats = _ortools_routes(problem, time_limit * search_share,
+                                                    iterations)
+        except RuntimeError as error:  # no first solution in time: build one ourselves
+            log.info("routing: %s; starting from cheapest insertion", error)
+            orders, ortools_stats = _insertion_routes(problem), {"failed": str(error)}
     stats = {"ortools": ortools_stats,
              "ortools_makespan": float(route_times(problem, orders).max())}
     if on_progress:
@@ -192,6 +201,35 @@ def _ortools_routes(problem: RoutingProblem, time_limit: float,
         orders.append(order)
     return orders, {"wall_s": time.perf_counter() - started, "status": int(routing.status()),
                     "objective": int(solution.ObjectiveValue()), "cost_unit_s": unit}
+
+
+def _insertion_routes(problem: RoutingProblem) -> list[list[int]]:
+    """Routes by insertion: visits farthest from every start first, each where it least
+    raises the makespan (then where it adds least time). O(N^2) numpy work; the start
+    for problems OR-Tools cannot take or does not solve in time."""
+    paths = _Paths(problem)
+    starts = np.asarray(problem.starts)
+    visits = np.asarray(problem.visits)
+    far = paths.d[np.ix_(starts, visits)].min(axis=0)
+    speeds = np.asarray(problem.speeds, dtype=float)
+    nodes = [list(paths.nodes(v, ())) for v in range(problem.num_vehicles)]
+    times = np.zeros(problem.num_vehicles)
+    d, service = paths.d, paths.service
+    for node in visits[np.argsort(-far, kind="stable")]:
+        best = None
+        makespan = times.max()
+        for v, path in enumerate(nodes):
+            a, b = np.asarray(path[:-1]), np.asarray(path[1:])
+            extra = d[a, node] + d[node, b] - d[a, b] + service[node]
+            e = int(np.argmin(extra))
+            new_time = times[v] + extra[e] / speeds[v]
+            score = (max(new_time, makespan), extra[e] / speeds[v])
+            if best is None or score < best[0]:
+                best = (score, v, e, new_time)
+        _, v, e, new_time = best
+        nodes[v].insert(e + 1, int(node))
+        times[v] = new_time
+    return [path[1:-1] for path in nodes]
 
 
 # --- improvement phase -----------------------------------------------------------------------

@@ -622,9 +622,13 @@ class _Search:
         self.times = np.array([paths.time(v, o) for v, o in enumerate(orders)])
         visits = np.asarray(problem.visits)
         self.visits = visits
-        sub = paths.d[np.ix_(visits, visits)]
         width = min(len(visits), 25)
-        self.near = visits[np.argsort(sub, axis=1, kind="stable")[:, :width]]
+        self.near = np.empty((len(visits), width), dtype=int)
+        for lo in range(0, len(visits), 512):  # row blocks: no second N x N matrix
+            sub = paths.d[np.ix_(visits[lo:lo + 512], visits)]
+            part = np.argpartition(sub, width - 1, axis=1)[:, :width]
+            rank = np.argsort(np.take_along_axis(sub, part, axis=1), axis=1, kind="stable")
+            self.near[lo:lo + 512] = visits[np.take_along_axis(part, rank, axis=1)]
         self.index = {int(x): i for i, x in enumerate(visits)}
 
     def random(self, n: int) -> int:
@@ -697,7 +701,7 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
     paths = _Paths(problem)
     state = _seed_state(seed)
     orders = [list(o) for o in orders]
-    if not np.allclose(paths.d, paths.d.T):
+    if not _symmetric(paths.d):
         log.info("routing: asymmetric distances, improvement phase skipped")
         return orders, 0
     budget = max_moves if max_moves is not None else 2**62
@@ -716,6 +720,8 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
             else:
                 orders[0], idle = candidate, idle + batch  # equal length: a plateau move
         return orders, rounds
+    if max_moves is not None:  # a round of ruin-and-recreate costs about ten kicks
+        budget = max(1, max_moves // 10)
     orders = [_route_search(paths, v, o, 10 * len(o), 1000, state)
               for v, o in enumerate(orders)]
     orders, moved = _transfers(problem, paths, orders, deadline, budget)
@@ -741,6 +747,15 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
                    for v, o in enumerate(best_orders)]
     best_orders, more = _transfers(problem, paths, best_orders, deadline + 1.0, 10_000)
     return best_orders, rounds + moved + more
+
+
+def _symmetric(d: np.ndarray) -> bool:
+    """d == d.T up to rounding, checked in row blocks (no N x N temporaries)."""
+    for lo in range(0, len(d), 512):
+        block, mirror = d[lo:lo + 512], d[:, lo:lo + 512].T
+        if not np.allclose(block, mirror):
+            return False
+    return True
 
 
 def _transfers(problem: RoutingProblem, paths: _Paths, orders: list[list[int]],

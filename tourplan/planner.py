@@ -16,6 +16,7 @@ The reported mission time is always the verified one.
 from __future__ import annotations
 
 import logging
+import math
 import time
 from contextlib import nullcontext
 from dataclasses import dataclass
@@ -31,7 +32,7 @@ from .refine import shortest_through_disks, tour_path
 from .routing import Routes, RoutingProblem, improve_min_max, route_times, solve_routing
 from .sensing import approach_radius, rate
 from .tours import Plan, Tour
-from .verify import Verification, verify
+from .verify import Verification, collected_information, verify
 
 __all__ = ["plan", "plan_with_confidence", "DEFAULT_LOITER_FRACTION"]
 
@@ -52,6 +53,8 @@ _DECOMPOSE_ABOVE = 400
 # several and keep the fastest verified plan.
 _COST_SHRINKS = (1.0, 0.6, 0.3, 0.0)
 _ROUTING_SHARE = 0.8
+_EXPECTED_VERIFICATIONS = 4  # refine-verify rounds after routing: first, repairs, growth
+_MAX_LOITER_LAPS = 10_000
 
 
 @dataclass
@@ -81,14 +84,24 @@ def plan(mission: Mission, *, time_limit: float = 10.0, iterations: int | None =
         disks = visibility_disks(mission)
         initial = _initial_state(mission, disks.radii, loiter_radius)
         shrinks = _COST_SHRINKS if len(mission.targets) <= _DECOMPOSE_ABOVE else (0.6,)
-        budget = _ROUTING_SHARE * time_limit / len(shrinks)
+        # The clock is shared: routing gets what the refine-verify-repair rounds that follow
+        # are not expected to need (a verification's cost is measured on a sample first).
+        # With a fixed budget (iterations) the clock decides nothing, for repeatability.
+        deadline = None if iterations is not None else started + time_limit
+        rounds_after = _EXPECTED_VERIFICATIONS * _verification_seconds(mission)
+        routing_total = max(0.2 * time_limit,
+                            _ROUTING_SHARE * time_limit - len(shrinks) * rounds_after)
         best: _Variant | None = None
         failure: InfeasibleError | None = None
         for number, shrink in enumerate(shrinks, 1):
+            if deadline is not None and best is not None and time.perf_counter() + (
+                    routing_total / len(shrinks) + rounds_after) > deadline:
+                break  # no time for another variant
             reporter(f"routing and repairing, variant {number}/{len(shrinks)}")
             try:
                 variant = _plan_variant(mission, initial, disks.radii, shrink,
-                                        time_limit=budget, iterations=iterations, seed=seed)
+                                        time_limit=routing_total / len(shrinks),
+                                        iterations=iterations, seed=seed, deadline=deadline)
             except InfeasibleError as error:
                 failure = error
                 continue
@@ -105,7 +118,7 @@ def plan(mission: Mission, *, time_limit: float = 10.0, iterations: int | None =
         "seed": seed,
         "loiter_radius": loiter_radius,
         "cost_shrink": best.shrink,
-        "variants": len(shrinks),
+        "variants": number,
         "routing": best.routing,
         "repairs": best.repairs,
         "growth_rounds": best.grown,
@@ -144,8 +157,10 @@ class _Variant:
 
 
 def _plan_variant(mission: Mission, initial: _State, pass_radii: np.ndarray, shrink: float, *,
-                  time_limit: float, iterations: int | None, seed: int) -> _Variant:
-    """Route on costs with the disks shrunk by `shrink`, then refine, verify, repair, grow."""
+                  time_limit: float, iterations: int | None, seed: int,
+                  deadline: float | None) -> _Variant:
+    """Route on costs with the disks shrunk by `shrink`, then refine, verify, repair, and grow
+    surplus disks while the deadline allows (repairs always run to a verified plan)."""
     state = _State(initial.radii.copy(), initial.loiter_radius.copy(),
                    initial.loiter_sweep.copy())
     problem = _routing_problem(mission, state, shrink)
@@ -163,7 +178,7 @@ def _plan_variant(mission: Mission, initial: _State, pass_radii: np.ndarray, shr
         _repair(mission, state, result, pass_radii)
         tours, result = _refine_and_verify(mission, orders, state)
         repairs += 1
-    tours, result, grown = _grow_surplus(mission, orders, state, tours, result)
+    tours, result, grown = _grow_surplus(mission, orders, state, tours, result, deadline)
     return _Variant(shrink, tours, result, state, routes.stats, repairs, grown)
 
 
@@ -211,6 +226,32 @@ def _start_loiter(mission: Mission, state: _State, j: int, gain: float) -> None:
     per_metre = gain * float(rate(mission.sensor, target.k, radius))
     state.radii[j] = radius
     state.loiter_sweep[j] = max(state.loiter_sweep[j], target.info / per_metre / radius)
+    _check_loiter(mission, state, j)
+
+
+def _check_loiter(mission: Mission, state: _State, j: int) -> None:
+    """A loiter of more than _MAX_LOITER_LAPS laps is not a plan anyone would fly (and its
+    sampled circles would not fit in a file): infeasible as asked, with what would help."""
+    laps = state.loiter_sweep[j] / (2 * math.pi)
+    if laps > _MAX_LOITER_LAPS:
+        target = mission.targets[j]
+        raise InfeasibleError(
+            f"target {target.id!r} would need {laps:.3g} loiter laps of radius "
+            f"{state.loiter_radius[j]:.3g} m (more than {_MAX_LOITER_LAPS}): its requirement "
+            f"{target.info:g} is out of reach for k = {target.k:g}; lower it, or set "
+            "--loiter-radius")
+
+
+def _verification_seconds(mission: Mission) -> float:
+    """Seconds one verification of a plan is expected to take, measured on a sample: its
+    cost grows with targets x path segments (about targets + vehicles segments per plan)."""
+    sample = mission.positions[: min(len(mission.targets), 200)]
+    path = np.vstack([mission.vehicles[0].start, sample])
+    begun = time.perf_counter()
+    collected_information(mission.sensor, path, 1.0, sample, mission.visibility[: len(sample)])
+    per_pair = (time.perf_counter() - begun) / max(1, len(sample) * (len(path) - 1))
+    n = len(mission.targets)
+    return per_pair * n * (n + len(mission.vehicles))
 
 
 def _routing_problem(mission: Mission, state: _State, shrink: float) -> RoutingProblem:
@@ -333,6 +374,7 @@ def _repair(mission: Mission, state: _State, result: Verification,
             missing = target.info - result.collected[j]
             per_metre = gain * float(rate(mission.sensor, target.k, state.loiter_radius[j]))
             state.loiter_sweep[j] += 1.1 * missing / per_metre / state.loiter_radius[j] + 1e-3
+            _check_loiter(mission, state, j)
             continue
         factor = min(0.97, 0.97 * max(ratio, 1e-3) ** (1.0 / 3.0))
         state.radii[j] *= max(factor, 0.3)
@@ -343,12 +385,14 @@ def _repair(mission: Mission, state: _State, result: Verification,
 
 
 def _grow_surplus(mission: Mission, orders: list[list[int]], state: _State, tours: list[Tour],
-                  result: Verification, rounds: int = 3
+                  result: Verification, deadline: float | None, rounds: int = 3
                   ) -> tuple[list[Tour], Verification, int]:
     """Grow the disks of targets that collect much more than needed (neighbours' passes add
     up); keep a round only if the plan still verifies and its mission time falls."""
     accepted = 0
     for _ in range(rounds):
+        if deadline is not None and time.perf_counter() > deadline:
+            break
         surplus = (result.ratios > 1.15) & (state.loiter_sweep == 0)
         if not surplus.any():
             break

@@ -10,20 +10,31 @@ vehicle, each vehicle with its own free end time T_v <= t_f:
   leg, or a circular arc written with sinc so that it stays smooth at zero turn rate): the most
   stable integrator there is, and the one whose path the verifier can re-fly exactly.
 - The information gathered on an interval is the integral of the rate along the leg: for low-snr
-  on a straight leg in closed form, otherwise by Gauss-Legendre quadrature on the leg or arc.
-  Information states are the running sums of these per-interval integrals (they enter linearly,
-  so they are eliminated into the end constraints).
+  on a straight leg in closed form, otherwise by 6-point Gauss-Legendre quadrature on the leg or
+  arc. Information states (per vehicle and target, as fractions of the requirement) are its
+  running sums: J_0 = 0, J_{i+1} = J_i + share_i, and sum_v J_v,N >= 1 + margin. They keep
+  every constraint local to one interval, so the Jacobian stays banded (built and evaluated in
+  milliseconds, through a CasADi map over the intervals).
 - The rate's r -> 0 singularity is smoothed by evaluating it at sqrt(r^2 + eps_j^2), with
-  eps_j = REGULARISATION x min(k_j, pass radius_j): a pass at the pass radius then collects a
-  fraction 1.5 eps^2/d^2 = 1.5e-4 less than the exact model says, which the margin and the
-  defect correction below absorb.
+  eps_j = REGULARISATION x min(k_j, pass radius_j) = 1 % of it: a pass at the pass radius then
+  collects 1.5 eps^2/d^2 = 1.5e-4 less than the exact model says, which the margin and the
+  defect correction below absorb. One interval's share is also capped smoothly at _LEG_CAP
+  requirements (share / (1 + share / 100)): a leg straight through a target would otherwise
+  bring values and derivatives of 1e6 and more into the Newton steps.
+- From a cold start, a first solve is made easier: the rate regularised 30 times more (eps_j
+  = 0.3 x pass radius), a small penalty on squared heading changes, and headings kept within
+  pi/2 of the guess's. Without these, IPOPT's Newton steps in the headings (a heading moves a
+  node by only V h per radian) folded legs back and forth and it failed on about a third of
+  the starts; with them, every start of the test missions converges, mostly in 10-40
+  iterations. The second solve, from the first's solution, is the problem as stated.
 
 Every NLP solution is sampled as the polyline the verifier checks (the nodes, and chords of
 each arc within 1e-3 turn radius) and verified by `tourplan.verify`. When a target comes out
-short of its requirement (quadrature or regularisation error), its requirement in the NLP is
-scaled by model/exact and the NLP is solved again from its own solution (a defect correction,
-at most `_CORRECTIONS` rounds). The reported t_f is the verified one; a result that does not
-verify is returned with `plan.ok == False` and `solver["verified"] == False`.
+short of its requirement, or more than 3 margins over it while its constraint is active, its
+requirement in the NLP is scaled by model/exact and the NLP is solved again from its own
+solution and multipliers (a defect correction, at most `_CORRECTIONS` rounds; the best verified
+round is kept). The reported t_f is the verified one; a result that does not verify is returned
+with `plan.ok == False` and `solver["verified"] == False`.
 
 Starts: one local optimum exists per visiting order, so the baseline is a multi-start over the
 best few visiting orders by a cheap estimate (polylines through the targets with corners pulled
@@ -743,13 +754,15 @@ def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
 
 def solve_baseline(mission: Mission, *, initial: Plan | None = None, starts: int = 3,
                    nodes: int = 100, refine: bool = True, seed: int = 0,
-                   max_iterations: int = 500, time_limit: float | None = None) -> Plan:
+                   max_iterations: int = 300, time_limit: float | None = 30.0) -> Plan:
     """The optimal-control baseline for a mission, verified by the exact integrator.
 
     starts: cold starts, one per visiting order, the best few by the cheap estimate (0 with an
     `initial` plan uses the warm start only); initial: a plan (e.g. the planner's) used as a
     warm start in addition. nodes: shooting intervals per vehicle; refine: solve the best start
-    again on 2 x nodes. time_limit: wall-time limit of each IPOPT solve (seconds). The plan's
+    again on 2 x nodes. max_iterations and time_limit (seconds) bound each IPOPT solve: a start
+    that converges at all does so in tens of iterations, so the bounds cut lost starts short
+    rather than good ones. The plan's
     `solver` dict records every start (status, iterations, wall time, verified t_f) and which
     one won; `plan.ok` is False when even the best result does not verify.
     """
@@ -795,6 +808,7 @@ def solve_baseline(mission: Mission, *, initial: Plan | None = None, starts: int
         "warm_start": initial is not None,
         "seed": seed,
         "max_iterations": max_iterations,
+        "solve_time_limit": time_limit,
         "regularisation": REGULARISATION,
         "margin": _MARGIN,
         "best_start": best.label,
@@ -868,7 +882,7 @@ class Comparison:
 
 def compare(mission: Mission, *, time_limit: float = 10.0, iterations: int | None = None,
             seed: int = 0, starts: int = 3, nodes: int = 100, refine: bool = True,
-            max_iterations: int = 500, loiter_radius: float | None = None) -> Comparison:
+            max_iterations: int = 300, loiter_radius: float | None = None) -> Comparison:
     """Run the planner, then the baseline warm-started from its plan (plus `starts` cold
     starts), on the same mission. time_limit and iterations are the planner's."""
     from .planner import plan  # the planner is only needed here and for warm starts

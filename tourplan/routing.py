@@ -32,7 +32,7 @@ _MAX_COMPILED_ROUTE = 5000  # longer routes use the numpy fallback (a dense L x 
 _SEED_MIX = 0x9E3779B97F4A7C15
 _ORTOOLS_MAX_NODES = 2500  # above this, OR-Tools' dense transit matrices cost too much memory
 _THRESHOLD = 0.05  # record-to-record acceptance: makespan up to 5 % above the best, falling to 0
-_STALL_BASE, _STALL_PER_VISIT = 2000, 20  # ruin-and-recreate rounds without a new best
+_STALL_BASE, _STALL_PER_VISIT = 20_000, 200  # ruin-and-recreate rounds without a new best
 
 
 @dataclass(frozen=True)

@@ -754,15 +754,14 @@ def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
 
 def solve_baseline(mission: Mission, *, initial: Plan | None = None, starts: int = 3,
                    nodes: int = 100, refine: bool = True, seed: int = 0,
-                   max_iterations: int = 300, time_limit: float | None = 30.0) -> Plan:
+                   max_iterations: int = 500, time_limit: float | None = None) -> Plan:
     """The optimal-control baseline for a mission, verified by the exact integrator.
 
     starts: cold starts, one per visiting order, the best few by the cheap estimate (0 with an
     `initial` plan uses the warm start only); initial: a plan (e.g. the planner's) used as a
     warm start in addition. nodes: shooting intervals per vehicle; refine: solve the best start
-    again on 2 x nodes. max_iterations and time_limit (seconds) bound each IPOPT solve: a start
-    that converges at all does so in tens of iterations, so the bounds cut lost starts short
-    rather than good ones. The plan's
+    again on 2 x nodes. max_iterations and time_limit (seconds; None: no limit, which keeps a
+    run reproducible) bound each IPOPT solve. The plan's
     `solver` dict records every start (status, iterations, wall time, verified t_f) and which
     one won; `plan.ok` is False when even the best result does not verify.
     """
@@ -882,7 +881,7 @@ class Comparison:
 
 def compare(mission: Mission, *, time_limit: float = 10.0, iterations: int | None = None,
             seed: int = 0, starts: int = 3, nodes: int = 100, refine: bool = True,
-            max_iterations: int = 300, loiter_radius: float | None = None) -> Comparison:
+            max_iterations: int = 500, loiter_radius: float | None = None) -> Comparison:
     """Run the planner, then the baseline warm-started from its plan (plus `starts` cold
     starts), on the same mission. time_limit and iterations are the planner's."""
     from .planner import plan  # the planner is only needed here and for warm starts

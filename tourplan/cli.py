@@ -234,8 +234,8 @@ def _baseline_arguments(parser: argparse.ArgumentParser) -> None:
                         "(default 3)")
     parser.add_argument("--no-refine", action="store_true",
                         help="skip the second solve on the finer grid")
-    parser.add_argument("--max-iterations", type=int, default=300,
-                        help="IPOPT iterations per solve (default 300)")
+    parser.add_argument("--max-iterations", type=int, default=500,
+                        help="IPOPT iterations per solve (default 500)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--time-limit", type=_positive_float, default=10.0,
                         help="the planner's time limit, for the warm start (default 10)")

@@ -88,9 +88,6 @@ def _plan_command(folder: Path, *options: str) -> list[str]:
             "--no-picture", "-q", *options]
 
 
-@pytest.mark.xfail(reason="planner: a shannon loiter of ~1e6 laps (k = 1e-7 m, info = 1 nat) "
-                   "builds every lap's points in refine.tour_path and ignores --time-limit",
-                   strict=False)
 def test_a_loiter_of_a_million_laps_holds_the_time_limit_or_fails_clearly(tmp_path):
     """A requirement that needs ~1e6 loiter laps: a plan within the time limit, or exit 3."""
     _write_mission(tmp_path, [_target("a", 1e-6, 0, k=1e-7, info=1.0)], [_vehicle()])

@@ -1,4 +1,5 @@
-"""Visibility disks and clusters (shapely for the disks, networkx for their connectivity).
+"""Visibility disks (shapely, for pictures and GIS) and their clusters (a KD-tree and scipy's
+sparse graphs).
 
 A target's visibility disk is where a straight pass must come to collect its requirement: its
 radius is the pass radius of the sensing model for the fleet's smallest gain w/V (the
@@ -8,15 +9,20 @@ overlap graph); a target alone in its component is isolated, and an isolated tar
 visible when its disk is small against the distance to its nearest neighbour
 (radius < POORLY_VISIBLE_RATIO x that distance): such targets are, for routing, points
 (the paper's Corollary 1).
+
+Connectivity is computed chunk by chunk with scipy.sparse.csgraph: 10,000 targets in one
+cluster overlap in about 5e7 pairs, which networkx (and shapely's polygon tests) needed
+minutes for; here at most a chunk's pairs plus a spanning forest are held at once.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import networkx as nx
 import numpy as np
 import shapely
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from .mission import Mission
@@ -59,16 +65,7 @@ def visibility_disks(mission: Mission, radii: np.ndarray | None = None) -> Disks
     """Disks (pass radii unless given) and their clusters."""
     centres = np.asarray(mission.positions)
     radii = pass_radii(mission) if radii is None else np.asarray(radii, dtype=float)
-    disks = shapely.buffer(shapely.points(centres), np.maximum(radii, 0.0), quad_segs=16)
-    tree = shapely.STRtree(disks)
-    left, right = tree.query(disks, predicate="intersects")
-    graph = nx.Graph()
-    graph.add_nodes_from(range(len(centres)))
-    graph.add_edges_from((int(a), int(b)) for a, b in zip(left, right, strict=True) if a < b)
-    components = sorted((sorted(c) for c in nx.connected_components(graph)), key=lambda c: c[0])
-    clusters = np.empty(len(centres), dtype=int)
-    for number, members in enumerate(components):
-        clusters[members] = number
+    clusters = _overlap_components(centres, np.maximum(radii, 0.0))
     if len(centres) > 1:
         nearest = cKDTree(centres).query(centres, k=2)[0][:, 1]
     else:
@@ -76,6 +73,38 @@ def visibility_disks(mission: Mission, radii: np.ndarray | None = None) -> Disks
     sizes = np.bincount(clusters)
     poorly = (sizes[clusters] == 1) & (radii < POORLY_VISIBLE_RATIO * nearest)
     return Disks(centres, radii, tuple(int(c) for c in clusters), poorly)
+
+
+def _overlap_components(centres: np.ndarray, radii: np.ndarray,
+                        chunk: int = 1024) -> np.ndarray:
+    """Connected components of the disk-overlap graph (|c_i - c_j| <= r_i + r_j, exact for
+    circles), numbered from 0 in order of their first member. Candidate pairs come from a
+    KD-tree a chunk of disks at a time; after each chunk the edges so far are replaced by a
+    spanning forest (each node to its component's first node), so memory stays at one
+    chunk's pairs plus n edges."""
+    n = len(centres)
+    tree = cKDTree(centres)
+    reach = 2.0 * float(radii.max()) if n else 0.0
+    forest = np.zeros((2, 0), dtype=np.int64)
+    labels = np.arange(n)
+    for lo in range(0, n, chunk):
+        pairs = cKDTree(centres[lo:lo + chunk]).sparse_distance_matrix(
+            tree, reach, output_type="ndarray")
+        left, right = pairs["i"] + lo, pairs["j"]
+        touching = pairs["v"] <= radii[left] + radii[right]
+        edges = np.hstack([forest, np.vstack([left[touching], right[touching]])])
+        graph = coo_matrix((np.ones(edges.shape[1]), (edges[0], edges[1])), shape=(n, n))
+        _, labels = connected_components(graph, directed=False)
+        first = np.full(labels.max() + 1, n)
+        np.minimum.at(first, labels, np.arange(n))
+        forest = np.vstack([np.arange(n), first[labels]])
+    # Renumber so that cluster numbers follow the order of each cluster's first target.
+    first = np.full(labels.max() + 1, n)
+    np.minimum.at(first, labels, np.arange(n))
+    order = np.argsort(first)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return rank[labels]
 
 
 def disk_polygons(centres: np.ndarray, radii: np.ndarray,

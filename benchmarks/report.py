@@ -10,6 +10,7 @@ import datetime
 import json
 import os
 import platform
+import re
 import statistics
 import subprocess
 from importlib import metadata
@@ -212,7 +213,14 @@ def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = Non
             lines += _scaling_table(suite) + ["", "![scaling](scaling.png)", ""]
         for other in sorted(k for k in suites if k.startswith(key + "@")):
             lines += _before_after(key, other, suites)
-    path.write_text("\n".join(lines) + "\n")
+    # Sections that other tools keep in the same file, between <!-- name:start/end --> marks.
+    kept = _foreign_blocks(path.read_text()) if path.exists() else []
+    path.write_text("\n".join(lines) + "\n" + "".join(f"\n{block}\n" for block in kept))
+
+
+def _foreign_blocks(text: str) -> list[str]:
+    return [m.group(0) for m in re.finditer(r"<!-- ([\w.-]+):start -->.*?<!-- \1:end -->", text,
+                                            flags=re.DOTALL)]
 
 
 def _summary_text(key: str, s: dict) -> str:

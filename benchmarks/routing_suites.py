@@ -234,7 +234,9 @@ def run_cetsp(*, instances: list[str] | None, time_limit: float, seed: int,
         polyline = np.vstack([depot, turning, depot])
         ours = float(np.hypot(*np.diff(polyline, axis=0).T).sum())
         miss = segment_distances(points[1:], polyline) - radii[1:]
-        worst = float((miss / np.maximum(radii[1:], 1e-12)).max())
+        # Relative to the radius; a zero radius (a point to visit) relative to 1e-6 x extent.
+        extent = float(np.ptp(points, axis=0).max())
+        worst = float((miss / np.maximum(radii[1:], 1e-6 * extent)).max())
         if worst > 1e-6:
             report(f"cetsp {entry.instance}: NOT COVERED, a disk is missed by {worst:.3g} r")
         row = {"instance": entry.instance, "size": len(points) - 1, "vehicles": 1,
@@ -250,5 +252,6 @@ def run_cetsp(*, instances: list[str] | None, time_limit: float, seed: int,
                 "tourplan.routing.solve_close_enough (routing on close-enough costs, then "
                 "SOCP turning points and re-ordering through them, alternately)",
                 "depot": "start and end of the tour", "routing": commit or "current",
-                "coverage": "every disk touched by the closed polyline within 1e-6 r"}
+                "coverage": "every disk touched by the closed polyline within 1e-6 r "
+                            "(r = 0: within 1e-12 x extent)"}
     return rows, settings

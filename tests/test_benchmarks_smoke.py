@@ -89,3 +89,15 @@ def test_scaling_suite_smoke():
     rows, _ = run_scaling(sizes=[(20, 2)], time_limit=0.5, seed=0, report=lambda _: None)
     assert rows[0]["status"] == "verified", rows[0]["status"]
     assert rows[0]["peak_rss_mb"] > 0 and rows[0]["verify_s"] > 0
+
+
+def test_results_markdown_keeps_other_tools_sections(tmp_path):
+    """Regenerating RESULTS.md keeps sections other tools keep between start/end marks."""
+    from benchmarks.report import write_markdown
+
+    path = tmp_path / "RESULTS.md"
+    block = "<!-- other:start -->\n## Other\nnumbers\n<!-- other:end -->"
+    path.write_text(f"old text\n{block}\n")
+    write_markdown({"suites": {}}, path)
+    text = path.read_text()
+    assert block in text and "old text" not in text and text.startswith("# tourplan")

@@ -67,14 +67,15 @@ def corollary_1() -> None:
 
         shortest = tuple(f"t{i}" for i in min(itertools.permutations(range(5)), key=length))
         same = plan.tours[0].target_ids == shortest
-        agree += same
+        agree += same and plan.ok
         tsp_start = [a for a in plan.solver["attempts"] if a["start"] == "order "
                      + ",".join(shortest)]
         tsp_time = f"{tsp_start[0]['mission_time']:.5g} s" if tsp_start else "not started"
         print(f"Corollary 1, mission {trials}: baseline order {','.join(plan.tours[0].target_ids)}"
               f" (t_f {plan.mission_time:.5g} s), TSP order {','.join(shortest)} (its start: "
-              f"{tsp_time}): {'same' if same else 'DIFFERENT'}")
-    print(f"Corollary 1: {agree}/{trials} baseline orders are the TSP order")
+              f"{tsp_time}): {'same' if same else 'DIFFERENT'}"
+              + ("" if plan.ok else " -- the baseline did NOT converge (not verified)"))
+    print(f"Corollary 1: {agree}/{trials} verified baseline orders are the TSP order")
 
 
 if __name__ == "__main__":

@@ -292,7 +292,10 @@ def _route(problem: RoutingProblem, *, time_limit: float, iterations: int | None
     service = problem.service if problem.service is not None else np.zeros(len(problem.distances))
     steps = np.r_[0.0, problem.distances[giant[:-1], giant[1:]]] + service[giant]
     share = np.cumsum(np.asarray(problem.speeds) / sum(problem.speeds))[:-1]
-    pieces = np.split(giant, np.searchsorted(np.cumsum(steps) / steps.sum(), share))
+    # Cut where the cumulative work reaches each vehicle's share of it; a giant tour of no
+    # length at all (one cluster whose disks all overlap) is cut by count instead.
+    work = np.cumsum(steps) if steps.sum() > 0 else np.arange(1.0, len(giant) + 1)
+    pieces = np.split(giant, np.searchsorted(work / work[-1], share))
     cost = np.array([[min(problem.distances[start, p[0]], problem.distances[start, p[-1]])
                       / speed if len(p) else 0.0 for p in pieces]
                      for start, speed in zip(problem.starts, problem.speeds, strict=True)])

@@ -80,7 +80,7 @@ def test_proposition_2_mission_time_falls_with_visibility():
         result = plan(Mission(targets, (Vehicle("v", 0, 0, 1.0, 1.0),)), **FAST)
         assert result.ok
         times.append(result.mission_time)
-    assert all(a > b for a, b in zip(times, times[1:]))
+    assert all(a > b for a, b in zip(times, times[1:], strict=False))
     assert times[-1] < 0.05 * times[0]
 
 

@@ -12,7 +12,7 @@ GOOD_VEHICLES = "id,x,y,speed,bandwidth,heading,turn_radius,end_x,end_y\nv,0,0,1
 
 
 def test_good_files_parse():
-    """A requirement from (p0, p_final) becomes info = 1/p_final - 1/p0; comments and _columns skip."""
+    """(p0, p_final) becomes info = 1/p_final - 1/p0; comments and _columns are skipped."""
     targets = parse_targets("# a comment\n" + GOOD_TARGETS.replace("p_final\n", "p_final\n# c\n"))
     assert [t.id for t in targets] == ["a", "b"]
     assert targets[0].info == 4 and targets[1].info == pytest.approx(1.5)

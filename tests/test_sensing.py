@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from tourplan.mission import Sensor
 from tourplan.sensing import (
     _one_sided,
     approach_radius,
@@ -16,7 +17,6 @@ from tourplan.sensing import (
     rate,
     segment_integrals,
 )
-from tourplan.mission import Sensor
 
 mp.mp.dps = 40
 
@@ -102,7 +102,8 @@ def test_infinite_pass_closed_forms():
     assert_allclose(pass_capacity("shannon", 2.0, 0.0), pass_through_capacity(2.0))
     assert_allclose(pass_through_capacity(1.0), 2 * np.pi * np.sqrt(2))
     for d in (0.1, 1.0, 7.0, 300.0):
-        want = float(mp.quad(lambda s: mp.log1p(16 / (d * d + s * s) ** 2), [-mp.inf, 0, mp.inf]))
+        want = float(mp.quad(lambda s, d=d: mp.log1p(16 / (d * d + s * s) ** 2),
+                             [-mp.inf, 0, mp.inf]))
         assert_allclose(pass_capacity("shannon", 2.0, d), want, rtol=1e-12)
     long_segment = segment_integrals("low-snr", [[-1e7, 3.0]], [[1e7, 3.0]], [[0, 0]], [2.0])
     assert_allclose(long_segment[0, 0], pass_capacity("low-snr", 2.0, 3.0), rtol=1e-12)

@@ -49,7 +49,8 @@ class InputError(TourplanError, ValueError):
 
 
 class InfeasibleError(TourplanError):
-    """The mission cannot be done as asked (CLI exit code 3); says which target or vehicle and why."""
+    """The mission cannot be done as asked (CLI exit code 3): says which target or vehicle,
+    and why."""
 
 
 class SolverError(TourplanError):

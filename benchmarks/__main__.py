@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .instances import data_dir
-from .report import load_results, store_suite, write_markdown, write_plots
+from .report import environment, load_results, store_suite, write_markdown, write_plots
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_LIMITS = {"tsp": 10.0, "mtsp": 60.0, "cetsp": 10.0, "control": 5.0, "scaling": 10.0}
@@ -62,9 +62,10 @@ def run(args: argparse.Namespace) -> int:
     for suite in suites:
         limit = args.time_limit if args.time_limit is not None else DEFAULT_LIMITS[suite]
         _say(f"suite {suite}: {limit:g} s per instance")
+        env = environment()  # the code this suite runs is the code at its start
         rows, settings = _run_suite(suite, args, names, limit)
         key = suite if not args.label else f"{suite}@{args.label}"
-        results = store_suite(results_path, key, rows, settings)
+        results = store_suite(results_path, key, rows, settings, env)
         _say(f"suite {suite}: {results['suites'][key]['summary']}")
     results = load_results(results_path)
     write_markdown(results, args.out / "RESULTS.md", _notes())

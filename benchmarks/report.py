@@ -66,7 +66,14 @@ def environment() -> dict:
             versions[package] = metadata.version(package)
         except metadata.PackageNotFoundError:
             pass
+    try:
+        dirty = bool(subprocess.run(["git", "status", "--porcelain", "tourplan", "benchmarks"],
+                                    cwd=HERE.parent, capture_output=True, text=True,
+                                    check=True).stdout.strip())
+    except (OSError, subprocess.CalledProcessError):
+        dirty = False
     return {"date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+            "uncommitted_changes": dirty,
             "machine": f"{_cpu()}, {os.cpu_count()} cores, {platform.system()} "
                        f"{platform.release()} (shared with other engineers' test runs)",
             "versions": versions, "commit": _commit()}
@@ -90,10 +97,12 @@ def _clean(value: object) -> object:
     return value
 
 
-def store_suite(path: Path, key: str, rows: list[dict], settings: dict) -> dict:
-    """Replace one suite's entry in results.json (written atomically)."""
+def store_suite(path: Path, key: str, rows: list[dict], settings: dict,
+                env: dict | None = None) -> dict:
+    """Replace one suite's entry in results.json (written atomically); `env` is the
+    environment taken when the suite started (the code it ran), by default now."""
     results = load_results(path)
-    results["suites"][key] = {"environment": environment(), "settings": settings,
+    results["suites"][key] = {"environment": env or environment(), "settings": settings,
                               "rows": rows, "summary": summary(key, rows)}
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(_clean(results), indent=1) + "\n")
@@ -122,6 +131,11 @@ def summary(key: str, rows: list[dict]) -> dict:
                 orders.append(f"{label} time ~ n^{slope:.2f}")
         if orders:
             out["order"] = "; ".join(orders)
+        marks = [f"{r['size']} x {r['vehicles']}: {r['wall_s']:.1f} s, {r['peak_rss_mb']:.0f} MB"
+                 for r in rows if r.get("wall_s") and (r["size"], r["vehicles"]) in
+                 ((2000, 10), (10000, 20), (10000, 1))]
+        if marks:
+            out["highlights"] = "; ".join(marks)
     if base == "control" and rows:
         ok = [r for r in rows if r.get("tf_ratio") is not None]
         if ok:
@@ -187,6 +201,8 @@ def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = Non
              "every number below is what that run measured. Instances and best-known values are "
              "read at run time from `../shared/bench` (see its README for sources and "
              "conventions). Gaps are (ours - reference) / reference.", ""]
+    if "intro" in notes:
+        lines += [notes["intro"], ""]
     summary_rows = []
     for key in TITLES:
         if key in suites:
@@ -234,7 +250,7 @@ def _summary_text(key: str, s: dict) -> str:
     if key == "control":
         return (f"median t_f ratio {_fmt(s.get('median_tf_ratio'), 4)}, median wall ratio "
                 f"{_fmt(s.get('median_wall_ratio'), 4)} over {s['instances']}")
-    return f"{s['instances']} runs (see the section)"
+    return f"{s['instances']} runs; {s.get('highlights', 'see the section')}"
 
 
 def _before_after(key: str, other: str, suites: dict) -> list[str]:

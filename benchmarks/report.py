@@ -321,7 +321,7 @@ def write_plots(results: dict, folder: Path) -> None:
                    label="plain OR-Tools")
         ax.set_xticks(x, labels, rotation=90, fontsize=7)
         ax.set_ylabel("gap to reference (%)")
-        ax.set_title(TITLES[key])
+        ax.set_title(TITLES[key].split(" (")[0] + ": gap per instance", fontsize=10)
         ax.axhline(0, color="black", linewidth=0.5)
         ax.legend()
         fig.tight_layout()
@@ -336,7 +336,7 @@ def write_plots(results: dict, folder: Path) -> None:
                 ax.loglog([r["size"] for r in sub], [r["wall_s"] for r in sub], "o-",
                           label=f"plan+verify, {m} vehicles")
             sub = sorted((r for r in rows if r.get("verify_s")), key=lambda r: r["size"])
-            ax.loglog([r["size"] for r in sub], [r["verify_s"] for r in sub], "k--",
+            ax.loglog([r["size"] for r in sub], [r["verify_s"] for r in sub], "kx",
                       label="verify alone")
             ax.set_xlabel("targets")
             ax.set_ylabel("wall time (s)")

@@ -247,8 +247,10 @@ def _verification_seconds(mission: Mission) -> float:
     cost grows with targets x path segments (about targets + vehicles segments per plan)."""
     sample = mission.positions[: min(len(mission.targets), 200)]
     path = np.vstack([mission.vehicles[0].start, sample])
+    k = mission.visibility[: len(sample)]
+    collected_information(mission.sensor, path[:2], 1.0, sample[:1], k[:1])  # load compiled code
     begun = time.perf_counter()
-    collected_information(mission.sensor, path, 1.0, sample, mission.visibility[: len(sample)])
+    collected_information(mission.sensor, path, 1.0, sample, k)
     per_pair = (time.perf_counter() - begun) / max(1, len(sample) * (len(path) - 1))
     n = len(mission.targets)
     return per_pair * n * (n + len(mission.vehicles))

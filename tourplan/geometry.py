@@ -43,13 +43,6 @@ class Disks:
     poorly_visible: np.ndarray  # (n,) bool
 
     @property
-    def cluster_members(self) -> list[list[int]]:
-        members: dict[int, list[int]] = {}
-        for i, c in enumerate(self.clusters):
-            members.setdefault(c, []).append(i)
-        return [members[c] for c in sorted(members)]
-
-    @property
     def isolated(self) -> np.ndarray:
         sizes = np.bincount(np.asarray(self.clusters))
         return sizes[np.asarray(self.clusters)] == 1

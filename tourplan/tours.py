@@ -57,9 +57,6 @@ class Plan:
     def paths(self) -> dict[str, np.ndarray]:
         return {tour.vehicle_id: tour.points for tour in self.tours}
 
-    def tour_of(self, vehicle_id: str) -> Tour:
-        return next(t for t in self.tours if t.vehicle_id == vehicle_id)
-
 
 def make_plan(mission: Mission, tours: list[Tour] | tuple[Tour, ...], **extra: object) -> Plan:
     """A Plan whose verification is computed here, from the tours' points, by the integrator."""

@@ -137,3 +137,26 @@ def test_clusters_match_a_brute_force_overlap_graph():
     pairs = set(zip(got.tolist(), want.tolist(), strict=True))
     assert len(pairs) == len(set(got.tolist())) == len(set(want.tolist()))
     assert got[0] == 0 and all(got[i] <= max(got[:i], default=-1) + 1 for i in range(300))
+
+
+def test_interrupt_keeps_the_best_verified_plan_when_asked(monkeypatch):
+    """Ctrl-C after a first verified variant: with keep_best_on_interrupt that plan comes
+    back (verified, marked interrupted); without it the interrupt propagates."""
+    import tourplan.planner as planner
+
+    real = planner._plan_variant
+    calls = []
+
+    def interrupted_after_one(*args, **kwargs):
+        calls.append(1)
+        if len(calls) > 1:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(planner, "_plan_variant", interrupted_after_one)
+    mission = _random_mission(3, Sensor.LOW_SNR, n=5, m=1)
+    result = plan(mission, keep_best_on_interrupt=True, **FAST)
+    assert result.ok and result.solver["interrupted"] and verify(mission, result.paths).ok
+    calls.clear()
+    with pytest.raises(KeyboardInterrupt):
+        plan(mission, **FAST)

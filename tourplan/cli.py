@@ -67,13 +67,16 @@ def _plan_command(args: argparse.Namespace) -> int:
     from .planner import plan, plan_with_confidence
 
     mission = read_mission(args.targets, args.vehicles, args.sensor)
+    options = dict(time_limit=args.time_limit, iterations=args.iterations, seed=args.seed,
+                   loiter_radius=args.loiter_radius, progress=not args.quiet,
+                   keep_best_on_interrupt=args.keep_best)
     if args.confidence is None:
-        result = plan(mission, time_limit=args.time_limit, iterations=args.iterations,
-                      seed=args.seed, loiter_radius=args.loiter_radius, progress=not args.quiet)
+        result = plan(mission, **options)
     else:
-        result = plan_with_confidence(
-            mission, args.confidence, time_limit=args.time_limit, iterations=args.iterations,
-            seed=args.seed, loiter_radius=args.loiter_radius, progress=not args.quiet)
+        result = plan_with_confidence(mission, args.confidence, **options)
+    if result.solver.get("interrupted"):
+        print("tourplan: interrupted; writing the best verified plan found so far",
+              file=sys.stderr)
     if not result.ok:  # the planner only returns verified plans; never write one that is not
         raise SolverError("internal: the plan did not verify; nothing was written")
     write_plan(result, args.out, picture=not args.no_picture)
@@ -81,7 +84,7 @@ def _plan_command(args: argparse.Namespace) -> int:
         print(plan_summary(result))
         print(f"wrote {args.out}/waypoints.csv, plan.json, plan.geojson"
               + ("" if args.no_picture else ", plan.png"))
-    return EXIT_OK
+    return EXIT_INTERRUPTED if result.solver.get("interrupted") else EXIT_OK
 
 
 def _simulate_command(args: argparse.Namespace) -> int:
@@ -276,6 +279,9 @@ def build_parser() -> argparse.ArgumentParser:
     plan_parser.add_argument("--confidence", type=_confidence, default=None,
                              help="plan so that targets with sigma_k / sigma_pos are still "
                              "satisfied with this probability (e.g. 0.95)")
+    plan_parser.add_argument("--keep-best", action="store_true",
+                             help="on Ctrl-C, write the best verified plan found so far (if "
+                             "there is one) instead of nothing")
     plan_parser.add_argument("--no-picture", action="store_true", help="skip plan.png")
     plan_parser.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     plan_parser.set_defaults(run=_plan_command)

@@ -67,14 +67,16 @@ class _State:
 
 
 def plan(mission: Mission, *, time_limit: float = 10.0, iterations: int | None = None,
-         seed: int = 0, loiter_radius: float | None = None, progress: bool = False) -> Plan:
+         seed: int = 0, loiter_radius: float | None = None, progress: bool = False,
+         keep_best_on_interrupt: bool = False) -> Plan:
     """Verified, time-optimised tours for the whole fleet.
 
     time_limit (seconds) is the budget of the whole run: routing gets most of it, refinement
     and verify-and-repair the rest (repairs are never cut short: a plan is only returned once
     it verifies). iterations, when given, replaces the clock by a fixed search budget, so that
     the same inputs and seed give the same plan. Raises InfeasibleError when no repair
-    satisfies every target.
+    satisfies every target. A KeyboardInterrupt propagates, unless keep_best_on_interrupt is
+    set and a verified plan already exists: that plan is returned (solver["interrupted"]).
     """
     if time_limit <= 0:
         raise ValueError("time_limit must be > 0")
@@ -93,6 +95,7 @@ def plan(mission: Mission, *, time_limit: float = 10.0, iterations: int | None =
                             _ROUTING_SHARE * time_limit - len(shrinks) * rounds_after)
         best: _Variant | None = None
         failure: InfeasibleError | None = None
+        interrupted = False
         for number, shrink in enumerate(shrinks, 1):
             if deadline is not None and best is not None and time.perf_counter() + (
                     routing_total / len(shrinks) + rounds_after) > deadline:
@@ -105,6 +108,11 @@ def plan(mission: Mission, *, time_limit: float = 10.0, iterations: int | None =
             except InfeasibleError as error:
                 failure = error
                 continue
+            except KeyboardInterrupt:
+                if not (keep_best_on_interrupt and best is not None):
+                    raise
+                interrupted = True
+                break
             if best is None or variant.result.mission_time < best.result.mission_time:
                 best = variant
         if best is None:
@@ -122,6 +130,7 @@ def plan(mission: Mission, *, time_limit: float = 10.0, iterations: int | None =
         "routing": best.routing,
         "repairs": best.repairs,
         "growth_rounds": best.grown,
+        "interrupted": interrupted,
         "wall_s": wall,
     }
     log.info("plan: t_f %.6g s after %d repairs, %.2f s", best.result.mission_time,

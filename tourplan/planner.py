@@ -3,7 +3,9 @@
 1. Every target gets a visibility disk (the pass radius for the fleet's smallest gain w/V; the
    last target of a free-end tour is approached head-on, so its disk is the approach radius).
    Under shannon, a target that even a pass straight through cannot satisfy is loitered over.
-2. OR-Tools routes the fleet on close-enough costs (centre distances less both radii), in time.
+2. The fleet is routed for the makespan (OR-Tools, then our own improvement) on close-enough
+   costs in time: centre distances less a factor times both radii; several factors are tried
+   and the fastest verified plan is kept. Large missions are routed by decomposition.
 3. Each tour's turning points are moved inside their disks to shorten it (straight legs joined
    by short turns, the paper's Proposition 1); turn-radius vehicles fly Dubins curves.
 4. The integrator checks the whole plan. A target short of its requirement gets its disk

@@ -118,14 +118,18 @@ def _one_sided_low_snr(d: float, a: float, length: float) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def _low_snr_segment(sx: float, sy: float, ex: float, ey: float, tx: float, ty: float,
-                     k: float) -> float:
-    """Integral of k^4/r^4 along the segment (sx, sy) -> (ex, ey) about the target (tx, ty):
-    the same split and the same end coordinates as `segment_integrals`."""
+def _split(sx: float, sy: float, ex: float, ey: float, tx: float,
+           ty: float) -> tuple[float, float, float, float, float]:
+    """The segment (sx, sy) -> (ex, ey) seen from the target (tx, ty), split at the closest
+    point of its line: (d, behind_start, behind_length, ahead_start, ahead_length), each piece
+    one-sided (0 <= start). Each end's coordinate comes from its own offset (not s0 + length)
+    and piece lengths from the segment length (not differences of coordinates), so a short
+    segment far from the closest point keeps all its digits. A zero-length segment gives
+    empty pieces."""
     dx, dy = ex - sx, ey - sy
     length = math.hypot(dx, dy)
     if length == 0.0:
-        return 0.0
+        return 0.0, 0.0, 0.0, 0.0, 0.0
     ux, uy = dx / length, dy / length
     rx, ry = sx - tx, sy - ty
     s0 = rx * ux + ry * uy
@@ -133,9 +137,29 @@ def _low_snr_segment(sx: float, sy: float, ex: float, ey: float, tx: float, ty: 
     d = abs(rx * uy - ry * ux)
     behind = length if s1 <= 0.0 else max(0.0, -s0)
     ahead = length if s0 >= 0.0 else max(0.0, s1)
+    return d, max(0.0, -s1), behind, max(0.0, s0), ahead
+
+
+@njit(cache=True, error_model="numpy")
+def _split_matrix(starts: np.ndarray, ends: np.ndarray,
+                  targets: np.ndarray) -> np.ndarray:
+    """`_split` for every segment and target: shape (5, m, n)."""
+    out = np.empty((5, starts.shape[0], targets.shape[0]))
+    for i in range(starts.shape[0]):
+        for j in range(targets.shape[0]):
+            out[:, i, j] = _split(starts[i, 0], starts[i, 1], ends[i, 0], ends[i, 1],
+                                  targets[j, 0], targets[j, 1])
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _low_snr_segment(sx: float, sy: float, ex: float, ey: float, tx: float, ty: float,
+                     k: float) -> float:
+    """Integral of k^4/r^4 along the segment (sx, sy) -> (ex, ey) about the target (tx, ty)."""
+    d, behind_start, behind, ahead_start, ahead = _split(sx, sy, ex, ey, tx, ty)
     k2 = k * k
-    return k2 * k2 * (_low_snr_piece(d, max(0.0, -s1), behind)
-                      + _low_snr_piece(d, max(0.0, s0), ahead))
+    return k2 * k2 * (_low_snr_piece(d, behind_start, behind)
+                      + _low_snr_piece(d, ahead_start, ahead))
 
 
 @njit(cache=True, error_model="numpy")
@@ -270,30 +294,13 @@ def segment_integrals(sensor: Sensor | str, starts: np.ndarray, ends: np.ndarray
     ends = np.asarray(ends, dtype=float).reshape(-1, 2)
     targets = np.asarray(targets, dtype=float).reshape(-1, 2)
     k = np.broadcast_to(np.asarray(k, dtype=float), (targets.shape[0],))
+    starts, ends, targets = (np.ascontiguousarray(a) for a in (starts, ends, targets))
     if sensor is Sensor.LOW_SNR:
-        return _low_snr_matrix(np.ascontiguousarray(starts), np.ascontiguousarray(ends),
-                               np.ascontiguousarray(targets), np.ascontiguousarray(k))
-    delta = ends - starts
-    length = np.hypot(delta[:, 0], delta[:, 1])
-    safe = np.where(length > 0, length, 1.0)
-    ux, uy = delta[:, 0] / safe, delta[:, 1] / safe
-    rel_x = starts[:, 0, None] - targets[None, :, 0]
-    rel_y = starts[:, 1, None] - targets[None, :, 1]
-    s0 = rel_x * ux[:, None] + rel_y * uy[:, None]
-    # Each end's coordinate from its own offset (not s0 + length), so neither loses digits.
-    s1 = ((ends[:, 0, None] - targets[None, :, 0]) * ux[:, None]
-          + (ends[:, 1, None] - targets[None, :, 1]) * uy[:, None])
-    d = np.abs(rel_x * uy[:, None] - rel_y * ux[:, None])
+        return _low_snr_matrix(starts, ends, targets, np.ascontiguousarray(k))
+    d, behind_start, behind, ahead_start, ahead = _split_matrix(starts, ends, targets)
     kk = np.broadcast_to(k[None, :], d.shape)
-    # Split at the closest point: [s0, s1] = mirror of [max(0,-s1), -s0] plus [max(0,s0), s1].
-    # Piece lengths are taken from the segment length, not from differences of coordinates,
-    # so that a short segment far from the closest point keeps all its digits.
-    full = np.broadcast_to(length[:, None], d.shape)
-    behind_len = np.where(s1 <= 0, full, np.maximum(0.0, -s0))
-    ahead_len = np.where(s0 >= 0, full, np.maximum(0.0, s1))
-    total = _one_sided(sensor, kk, d, np.maximum(0.0, -s1), behind_len) + _one_sided(
-        sensor, kk, d, np.maximum(0.0, s0), ahead_len)
-    return np.where(length[:, None] > 0, total, 0.0)
+    return (_one_sided(sensor, kk, d, behind_start, behind)
+            + _one_sided(sensor, kk, d, ahead_start, ahead))
 
 
 def pass_capacity(sensor: Sensor | str, k: np.ndarray | float,

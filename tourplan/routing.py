@@ -86,8 +86,18 @@ class Routes:
 def route_times(problem: RoutingProblem, orders: Sequence[Sequence[int]]) -> np.ndarray:
     """Time of each vehicle's route: start -> visits -> end (nothing after the last visit
     for a free end), service included."""
-    paths = _Paths(problem)
-    return np.array([paths.time(v, order) for v, order in enumerate(orders)])
+    return np.array([_route_time(problem, v, order) for v, order in enumerate(orders)])
+
+
+def _route_time(problem: RoutingProblem, v: int, order: Sequence[int]) -> float:
+    """Vehicle v's route time on the problem's own matrix (a free end has no last leg), so
+    that no extended copy of the matrix is needed to evaluate a route."""
+    end = problem.ends[v]
+    nodes = np.array([problem.starts[v], *order] + ([] if end is None else [end]), dtype=int)
+    metres = problem.distances[nodes[:-1], nodes[1:]].sum()
+    if problem.service is not None:
+        metres += problem.service[np.asarray(order, dtype=int)].sum()
+    return float(metres / problem.speeds[v])
 
 
 def solve_routing(problem: RoutingProblem, *, time_limit: float = 10.0,
@@ -253,9 +263,7 @@ class _Paths:
         return np.array([self.problem.starts[v], *order, self.virtual if end is None else end])
 
     def time(self, v: int, order: Sequence[int]) -> float:
-        path = self.nodes(v, order)
-        metres = self.d[path[:-1], path[1:]].sum() + self.service[list(order)].sum()
-        return float(metres / self.problem.speeds[v])
+        return _route_time(self.problem, v, order)
 
 
 def _two_opt_pass(d: np.ndarray, path: np.ndarray) -> bool:

@@ -163,10 +163,20 @@ def test_proposition_2_mission_time_falls_as_visibility_grows():
     assert times[2] < 0.3 * times[0]
 
 
-def test_proposition_1_and_corollary_1_on_poorly_visible_isolated_targets():
-    """Isolated, poorly visible targets: the path is nearly straight outside the visibility
-    disks (Proposition 1: turning happens inside them) and visits the targets in the order of
-    the shortest open tour through their centres (Corollary 1)."""
+def _shortest_open_order(start: tuple[float, float], xy: np.ndarray) -> tuple[int, ...]:
+    """The order of the shortest open polyline from start through every point (brute force)."""
+    def length(order: tuple[int, ...]) -> float:
+        points = np.vstack([start, xy[list(order)]])
+        return float(np.hypot(*np.diff(points, axis=0).T).sum())
+
+    return min(itertools.permutations(range(len(xy))), key=length)
+
+
+def test_proposition_1_on_poorly_visible_isolated_targets():
+    """Isolated, poorly visible targets: the path is nearly straight away from them
+    (Proposition 1: turning happens inside the disks). The path can bend only at its nodes,
+    so a turn at a target spreads to the nodes next to it: "near" is within twice the pass
+    radius plus one grid step."""
     positions = {"a": (10.0, 8.0), "b": (20.0, -4.0), "c": (4.0, -9.0), "d": (-6.0, 5.0)}
     mission = Mission(tuple(Target(n, x, y, k=0.6, info=1.0) for n, (x, y) in
                             positions.items()), (_vehicle(),))
@@ -174,16 +184,29 @@ def test_proposition_1_and_corollary_1_on_poorly_visible_isolated_targets():
     assert disks.poorly_visible.all()
     plan = solve_baseline(mission, nodes=60, starts=3, refine=False, max_iterations=300)
     assert plan.ok
-    turned = turning(plan, 2 * disks.radii)
+    step = float(np.hypot(*np.diff(plan.tours[0].points, axis=0).T).max())
+    turned = turning(plan, 2 * disks.radii + step)
     assert turned["outside"] < 0.05 * (turned["inside"] + turned["outside"])
-    xy = np.array(list(positions.values()))
 
-    def length(order: tuple[int, ...]) -> float:
-        points = np.vstack([[0.0, 0.0], xy[list(order)]])
-        return float(np.hypot(*np.diff(points, axis=0).T).sum())
 
-    shortest = min(itertools.permutations(range(4)), key=length)
-    assert plan.tours[0].target_ids == tuple("abcd"[i] for i in shortest)
+@pytest.mark.parametrize("seed", range(4))
+def test_corollary_1_poorly_visible_targets_are_visited_in_tsp_order(seed):
+    """Corollary 1 on seeded missions of 4 isolated, poorly visible targets (pass radius
+    about 0.5 m, at least 8 m apart): the baseline's visiting order is the order of the
+    shortest open tour through the centres, and its plan verifies."""
+    rng = np.random.default_rng([7, seed])
+    xy = np.empty((0, 2))
+    while len(xy) < 4:
+        point = rng.uniform(-20.0, 20.0, 2)
+        if np.hypot(*point) > 5.0 and all(np.hypot(*(point - q)) >= 8.0 for q in xy):
+            xy = np.vstack([xy, point])
+    mission = Mission(tuple(Target("abcd"[j], float(x), float(y), k=0.6, info=1.0)
+                            for j, (x, y) in enumerate(xy)), (_vehicle(),))
+    assert visibility_disks(mission).poorly_visible.all()
+    plan = solve_baseline(mission, nodes=40, starts=3, refine=False, max_iterations=300)
+    assert plan.ok
+    assert plan.tours[0].target_ids == tuple("abcd"[i] for i in
+                                             _shortest_open_order((0.0, 0.0), xy))
 
 
 def test_candidate_orders_are_ranked_and_distinct(two_targets):

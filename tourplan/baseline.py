@@ -4,17 +4,19 @@ The problem as the paper poses it: per vehicle the unicycle states X, Y (and the
 the vehicle has a turn radius), heading (free turns) or heading rate (|psi'| <= V / turn_radius)
 as the control, the information about every target summed over vehicles, t_f minimised subject
 to I_j(t_f) >= required_j. It is transcribed by direct multiple shooting on N intervals per
-vehicle, each vehicle with its own free end time T_v <= t_f:
+vehicle, each vehicle with its own free end time T_v <= t_f and interval i lasting
+fraction_i x T_v, the fractions fixed per start (see Starts):
 
 - On an interval the control is constant, so the unicycle flow is integrated exactly (a straight
   leg, or a circular arc written with sinc so that it stays smooth at zero turn rate): the most
   stable integrator there is, and the one whose path the verifier can re-fly exactly.
 - The information gathered on an interval is the integral of the rate along the leg: for low-snr
-  on a straight leg in closed form, otherwise by 6-point Gauss-Legendre quadrature on the leg or
-  arc. Information states (per vehicle and target, as fractions of the requirement) are its
-  running sums: J_0 = 0, J_{i+1} = J_i + share_i, and sum_v J_v,N >= 1 + margin. They keep
-  every constraint local to one interval, so the Jacobian stays banded (built and evaluated in
-  milliseconds, through a CasADi map over the intervals).
+  on a straight leg in closed form; for shannon on a straight leg by Gauss-Legendre in an
+  angle about the closest point, graded towards it (exact to 1e-3 whatever the leg's length);
+  on an arc by 6-point Gauss-Legendre. Information states (per vehicle and target, as
+  fractions of the requirement) are its running sums: J_0 = 0, J_{i+1} = J_i + share_i, and
+  sum_v J_v,N >= 1 + margin. They keep every constraint local to one interval, so the Jacobian
+  stays banded (built and evaluated in milliseconds, through a CasADi map over the intervals).
 - The rate's r -> 0 singularity is smoothed by evaluating it at sqrt(r^2 + eps_j^2), with
   eps_j = REGULARISATION x min(k_j, pass radius_j) = 1 % of it: a pass at the pass radius then
   collects 1.5 eps^2/d^2 = 1.5e-4 less than the exact model says, which the margin and the
@@ -38,8 +40,13 @@ with `plan.ok == False` and `solver["verified"] == False`.
 
 Starts: one local optimum exists per visiting order, so the baseline is a multi-start over the
 best few visiting orders by a cheap estimate (polylines through the targets with corners pulled
-inward), plus the planner's plan as a warm start when one is given; the best verified start is
-then solved again on a grid twice as fine. CasADi is imported here only.
+inward), plus the planner's plan as a warm start when one is given. A start's polyline sets the
+grid: either its corners become nodes, or the nodes are spaced equally along it. Each start is
+tried in up to four ways (corners or equal spacing, with or without the coarse first solve,
+a window on the headings, or L-BFGS; `_WARM_TRIES`, `_COLD_TRIES`) until one verifies, and a warm
+start until one also keeps the plan's t_f. The best verified start is then solved again on a
+grid twice as fine, each interval split in two, so that the refined solve starts from the
+same path. CasADi is imported here only.
 """
 
 from __future__ import annotations
@@ -94,10 +101,15 @@ _LEG_CAP = 100.0
 _COARSE_FACTOR = 30.0
 # In that first solve, headings stay within this many radians of the guess's.
 _HEADING_WINDOW = 0.5 * math.pi
-# Gauss-Legendre points per interval for the quadrature of the rate.
+# Gauss-Legendre points per interval for the quadrature of the rate along an arc.
 _GAUSS_POINTS = 6
-# Weight of the mean vehicle time next to t_f in the objective: idle vehicles stop early.
-_IDLE_WEIGHT = 1e-3
+# ... and per side of the closest point for the shannon rate along a straight leg.
+_GRADED_POINTS = 8
+# Weight of the mean vehicle time next to t_f in the objective: vehicles that are not the last
+# to finish stop early. With a tiny weight (1e-3), such a vehicle's path hardly changes the
+# objective, and IPOPT's steps in it blew up on two-vehicle missions (4 of 5 polishes of the
+# planner's plan failed); with 0.1 they converge, at a t_f within 0.03 % of the best seen.
+_IDLE_WEIGHT = 0.1
 # IPOPT settings beyond the defaults.
 _IPOPT: dict[str, object] = {"ipopt.tol": 1e-8, "ipopt.constr_viol_tol": 1e-9}
 # Chords of an arc stay within this fraction of the turn radius (the spec's 1e-3).
@@ -264,19 +276,43 @@ def guess_paths(mission: Mission, order: Sequence[Sequence[int]]) -> dict[str, n
     return paths
 
 
-def _resample(points: np.ndarray, nodes: int) -> tuple[np.ndarray, float]:
-    """nodes + 1 points equally spaced by arc length along a polyline, and its length."""
+def _place_nodes(points: np.ndarray, nodes: int, *, corners: bool
+                 ) -> tuple[np.ndarray, float, np.ndarray]:
+    """nodes + 1 points along a polyline with its corners among them; its length; and the
+    grid, the intervals' shares of that length.
+
+    The sharpest nodes // 2 corners become nodes, and the pieces between them get intervals
+    in proportion to their lengths (at least one each), equally spaced. Resampling at equal
+    arc length instead cuts every corner: a guess that turned inside a poorly visible
+    target's small pass radius would miss the target by a grid step and start with no
+    information about it, nor a gradient to find it.
+    """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     steps = np.hypot(*np.diff(points, axis=0).T) if len(points) > 1 else np.zeros(0)
     keep = np.concatenate([[True], steps > 0])
     points = points[keep]
     steps = steps[steps > 0]
+    uniform = np.full(nodes, 1.0 / nodes)
     if len(points) < 2:
-        return np.repeat(points[:1], nodes + 1, axis=0), 0.0
+        return np.repeat(points[:1], nodes + 1, axis=0), 0.0, uniform
     arc = np.concatenate([[0.0], np.cumsum(steps)])
-    where = np.linspace(0.0, arc[-1], nodes + 1)
-    return np.column_stack([np.interp(where, arc, points[:, 0]),
-                            np.interp(where, arc, points[:, 1])]), float(arc[-1])
+    length = float(arc[-1])
+    headings = np.unwrap(np.arctan2(*np.diff(points, axis=0).T[::-1]))
+    bends = np.abs(np.diff(headings))  # at the interior vertices 1..len-2
+    sharpest = np.argsort(-bends, kind="stable")[:nodes // 2 if corners else 0]
+    corners = np.sort(sharpest[bends[sharpest] > 1e-9]) + 1
+    breaks = np.concatenate([[0.0], arc[corners], [length]])
+    pieces = np.diff(breaks)
+    share = pieces / length * (nodes - len(pieces))
+    counts = 1 + np.floor(share).astype(int)
+    leftover = nodes - int(counts.sum())
+    counts[np.argsort(-(share - np.floor(share)), kind="stable")[:leftover]] += 1
+    where = np.concatenate([np.linspace(a, b, n, endpoint=False)
+                            for a, b, n in zip(breaks[:-1], breaks[1:], counts, strict=True)]
+                           + [[length]])
+    placed = np.column_stack([np.interp(where, arc, points[:, 0]),
+                              np.interp(where, arc, points[:, 1])])
+    return placed, length, np.diff(where) / length
 
 
 # ---------------------------------------------------------------------------------------------
@@ -299,6 +335,7 @@ class _Layout:
     heading: slice  # psi: N controls (free turns) or N + 1 states (turn radius)
     rate: slice | None  # omega: N controls (turn radius only)
     turning: bool
+    fractions: slice  # h_i / T_v: fixed per start (the grid), so held by equal bounds
     information: slice | None = None  # J: n x (N + 1) information states, column-major
 
 
@@ -317,6 +354,8 @@ class _Transcription:
         k = mission.visibility / scale.length
         gauss_x, gauss_w = np.polynomial.legendre.leggauss(_GAUSS_POINTS)
         tau, weights = 0.5 * (gauss_x + 1.0), 0.5 * gauss_w
+        graded_x, graded_w = np.polynomial.legendre.leggauss(_GRADED_POINTS)
+        self._graded_points, self._graded_weights = 0.5 * (graded_x + 1.0), 0.5 * graded_w
 
         variables, lower, upper = [], [], []
         constraints, c_lower, c_upper = [], [], []
@@ -371,17 +410,22 @@ class _Transcription:
                 omega = ca.MX.sym(f"omega{v}", nodes)
                 bound = speed / (vehicle.turn_radius / scale.length)
                 rate_slot = add(omega, np.array([-bound]), np.array([bound]))
-            self.layouts.append(_Layout(time_slot, xy_slot, heading_slot, rate_slot, turning))
+            # The grid: interval i lasts fractions_i x T_v. The fractions are variables held
+            # fixed (equal bounds, set per start from its guess), so that one NLP serves
+            # every start while each start's nodes sit at its own corners.
+            fractions = ca.MX.sym(f"f{v}", nodes)
+            fraction_slot = add(fractions, np.array([0.0]), np.array([1.0]))
+            self.layouts.append(_Layout(time_slot, xy_slot, heading_slot, rate_slot, turning,
+                                        fraction_slot))
             # Heading changes between intervals, for the smoothing term of the objective.
             bends.append(psi[1:] - psi[:-1])
 
             # One interval's flow and information, mapped over the N intervals (a map keeps the
             # derivative graphs small, so the NLP is built in a fraction of a second).
             interval = self._interval(turning, speed, targets, k, tau, weights).map(nodes)
-            step = total / nodes
             controls = omega.T if turning else ca.DM.zeros(1, nodes)
             following, gathered = interval(xs[:-1].T, ys[:-1].T, psi[:nodes].T, controls,
-                                           ca.repmat(step, 1, nodes), ca.repmat(eps2, 1, nodes))
+                                           (total * fractions).T, ca.repmat(eps2, 1, nodes))
             constraints += [xs[1:] - following[0, :].T, ys[1:] - following[1, :].T]
             c_lower += [0.0] * (2 * nodes)
             c_upper += [0.0] * (2 * nodes)
@@ -438,12 +482,27 @@ class _Transcription:
         if time_limit is not None:
             options["ipopt.max_wall_time"] = float(time_limit)
         nlp = {"x": x, "f": objective, "g": g, "p": ca.vertcat(factors, smoothing, eps2)}
-        self.solver = ca.nlpsol("baseline", "ipopt", nlp, options)
-        # Re-solves from a solution (defect correction, dropping the smoothing) start from its
-        # multipliers with a small barrier parameter, so they stay at that local optimum.
-        self.warm_solver = ca.nlpsol("baseline_warm", "ipopt", nlp, {
-            **options, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
-            "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9})
+        self._nlp, self._options = nlp, options
+        self._solvers: dict[tuple[bool, bool], ca.Function] = {}
+
+    def _solver(self, warm: bool, quasi_newton: bool) -> ca.Function:
+        """IPOPT for this NLP, built on first use. warm: re-solves from a solution (defect
+        correction, dropping the smoothing) start from its multipliers with a small barrier
+        parameter, so they stay at that local optimum. quasi_newton: L-BFGS instead of the
+        exact Hessian (always positive definite: no huge steps along directions of negative
+        curvature, at the price of slower convergence)."""
+        key = (warm, quasi_newton)
+        if key not in self._solvers:
+            options = dict(self._options)
+            if warm:
+                options.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
+                                "ipopt.warm_start_bound_push": 1e-9,
+                                "ipopt.warm_start_mult_bound_push": 1e-9})
+            if quasi_newton:
+                options["ipopt.hessian_approximation"] = "limited-memory"
+            self._solvers[key] = ca.nlpsol(f"baseline_{len(self._solvers)}", "ipopt", self._nlp,
+                                           options)
+        return self._solvers[key]
 
     def _interval(self, turning: bool, speed: float, targets: np.ndarray, k: np.ndarray,
                   tau: np.ndarray, weights: np.ndarray) -> ca.Function:
@@ -462,8 +521,7 @@ class _Transcription:
         else:
             dx, dy = leg * ca.cos(psi), leg * ca.sin(psi)
             following = ca.vertcat(x0 + dx, y0 + dy, psi)
-            gathered = self._straight_integral(x0, y0, dx, dy, leg, targets, k, eps2, tau,
-                                               weights)
+            gathered = self._straight_integral(x0, y0, dx, dy, leg, targets, k, eps2)
         return ca.Function("interval", [x0, y0, psi, omega, step, eps2],
                            [following, gathered])
 
@@ -475,26 +533,41 @@ class _Transcription:
         return ca.log1p(value) if self.mission.sensor is Sensor.SHANNON else value
 
     def _straight_integral(self, x0: ca.SX, y0: ca.SX, dx: ca.SX, dy: ca.SX, leg: ca.SX,
-                           targets: np.ndarray, k: np.ndarray, eps2: ca.SX, tau: np.ndarray,
-                           weights: np.ndarray) -> ca.SX:
-        """Integral of the regularised rate along the leg from (x0, y0) by (dx, dy), |d| = leg."""
+                           targets: np.ndarray, k: np.ndarray, eps2: ca.SX) -> ca.SX:
+        """Integral of the regularised rate along the leg from (x0, y0) by (dx, dy), |d| = leg.
+
+        In s, the distance along the leg from the point closest to the target, the rate is a
+        function of D^2 + s^2 (D^2 = d^2 + eps^2). low-snr: the closed form of k^4 / (D^2 +
+        s^2)^2. shannon: Gauss-Legendre in phi, s = c tan(phi) with c^2 = D^2 + k^2, on each
+        side of s = 0 with the points graded towards it (phi = t^2 on [0, phi_end]): the
+        rate's support, of width ~ max(D, k), then gets the points whatever the leg's length
+        (legs much longer than a poorly visible target's pass radius), and the logarithmic
+        peak at s = 0 is resolved; 8 points a side are within 1e-3 of the exact integral.
+        """
+        ux, uy = dx / leg, dy / leg
+        rx, ry = x0 - ca.DM(targets[:, 0]), y0 - ca.DM(targets[:, 1])
+        s0 = rx * ux + ry * uy
+        s1 = s0 + leg
+        dd = (rx * uy - ry * ux) ** 2 + eps2
         if self.mission.sensor is Sensor.LOW_SNR:
-            # Closed form of k^4 / (D^2 + s^2)^2 over the leg, D^2 = d^2 + eps^2.
-            ux, uy = dx / leg, dy / leg
-            rx, ry = x0 - ca.DM(targets[:, 0]), y0 - ca.DM(targets[:, 1])
-            s0 = rx * ux + ry * uy
-            s1 = s0 + leg
-            dd = (rx * uy - ry * ux) ** 2 + eps2
             d = ca.sqrt(dd)
 
             def antiderivative(s: ca.SX) -> ca.SX:
                 return s / (2 * dd * (dd + s * s)) + ca.atan(s / d) / (2 * dd * d)
 
             return ca.DM(k**4) * (antiderivative(s1) - antiderivative(s0))
+        c = ca.sqrt(dd + ca.DM(k**2))
+        phi0, phi1 = ca.atan(s0 / c), ca.atan(s1 / c)
+        closest = ca.fmin(ca.fmax(0.0, phi0), phi1)
         total = 0
-        for t, w in zip(tau, weights, strict=True):
-            total = total + w * self._rate(x0 + t * dx, y0 + t * dy, targets, k, eps2)
-        return leg * total
+        for end, sign in ((phi1, 1.0), (phi0, -1.0)):
+            span = end - closest
+            for t, w in zip(self._graded_points, self._graded_weights, strict=True):
+                tangent = ca.tan(closest + span * t * t)
+                r2 = dd + c * c * tangent * tangent
+                total = total + sign * w * 2 * t * span * c * (1 + tangent * tangent) * ca.log1p(
+                    ca.DM(k**4) / (r2 * r2))
+        return total
 
     def _arc_integral(self, x0: ca.SX, y0: ca.SX, heading: ca.SX, turn: ca.SX, leg: ca.SX,
                       targets: np.ndarray, k: np.ndarray, eps2: ca.SX, tau: np.ndarray,
@@ -510,17 +583,21 @@ class _Transcription:
 
     # -- guesses and solutions -----------------------------------------------------------------
 
-    def guess(self, paths: Mapping[str, np.ndarray]) -> np.ndarray:
-        """Decision vector from polylines: resampled at equal arc length, headings from the
-        legs, turn rates from heading differences (clipped to the bound)."""
+    def guess(self, paths: Mapping[str, np.ndarray], *, corners: bool, coarse: bool
+              ) -> np.ndarray:
+        """Decision vector from polylines: nodes and grid by `_place_nodes` (at the corners, or
+        at equal arc length), headings from the legs, turn rates from heading differences
+        (clipped to the bound); the information states under the first solve's regularisation."""
         scale = self.scaling
         x0 = np.zeros(len(self.lower))
         finals = []
         for vehicle, layout in zip(self.mission.vehicles, self.layouts, strict=True):
             points = np.asarray(paths.get(vehicle.id, [vehicle.start]), dtype=float)
-            nodes, length = _resample((points - scale.origin) / scale.length, self.nodes)
+            nodes, length, fractions = _place_nodes((points - scale.origin) / scale.length,
+                                                    self.nodes, corners=corners)
             total = max(length, 1e-6) / (vehicle.speed / scale.speed)
             x0[layout.time] = total
+            x0[layout.fractions] = fractions
             x0[layout.xy] = np.concatenate([nodes[:, 0], nodes[:, 1]])
             delta = np.diff(nodes, axis=0)
             headings = np.unwrap(np.arctan2(delta[:, 1], delta[:, 0]))
@@ -532,40 +609,47 @@ class _Transcription:
                 states = np.concatenate([headings, headings[-1:]])
                 x0[layout.heading] = states
                 bound = self.upper[layout.rate]
-                x0[layout.rate] = np.clip(np.diff(states) / (total / self.nodes), -bound, bound)
+                x0[layout.rate] = np.clip(np.diff(states) / (total * fractions), -bound, bound)
             finals.append(total)
         x0[self.final_slot] = max(finals)
-        x0 = np.clip(x0, self.lower, self.upper)
-        # Information states consistent with the guessed path.
-        shares = self._contribution.call([x0, self.eps2[True]])
+        return self._with_information(np.clip(x0, self.lower, self.upper), coarse=coarse)
+
+    def _with_information(self, x: np.ndarray, *, coarse: bool) -> np.ndarray:
+        """x with the information states its path gives (under the coarse or the fine
+        regularisation, whichever the next solve uses)."""
+        shares = self._contribution.call([x, self.eps2[coarse]])
         for layout, contribution in zip(self.layouts, shares, strict=True):
             gathered = np.asarray(contribution, dtype=float)
             states = np.concatenate([np.zeros((gathered.shape[0], 1)),
                                      np.cumsum(gathered, axis=1)], axis=1)
-            x0[layout.information] = states.ravel(order="F")
-        return x0
+            x[layout.information] = states.ravel(order="F")
+        return x
 
     def model_information(self, x: np.ndarray) -> np.ndarray:
         """What the NLP's model (finely regularised) says the solution x collects, nats."""
         return np.asarray(self._information(x, self.eps2[False]), dtype=float).ravel()
 
     def solve(self, x0: np.ndarray, factors: np.ndarray, *, coarse: bool = False,
+              window: bool = False, quasi_newton: bool = False,
               multipliers: tuple[np.ndarray, np.ndarray] | None = None
               ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], dict]:
         """One IPOPT run from x0 (and multipliers, for a warm start) with requirement factors;
         returns the solution, its multipliers and IPOPT's report.
 
-        coarse: the first solve from a cold start. It adds the smoothing term, regularises
+        coarse: the first solve from a cold start. It adds the smoothing term and regularises
         the rate _COARSE_FACTOR times more (so that a leg through a target does not make
-        the constraint's derivatives explode), and keeps the headings within _HEADING_WINDOW
-        of x0's: from a guess, IPOPT's Newton steps in the headings can be huge (a heading
-        moves a node by only V h per radian) and fold legs over."""
+        the constraint's derivatives explode). window: keep the headings within
+        _HEADING_WINDOW of x0's, since IPOPT's Newton steps in the headings can be huge (a
+        heading moves a node by only V h per radian) and fold legs over. quasi_newton: see
+        `_solver`."""
         started = time.perf_counter()
-        solver = self.solver if multipliers is None else self.warm_solver
+        solver = self._solver(multipliers is not None, quasi_newton)
         extra = {} if multipliers is None else {"lam_x0": multipliers[0],
                                                 "lam_g0": multipliers[1]}
         lower, upper = self.lower.copy(), self.upper.copy()
-        if coarse:
+        for layout in self.layouts:  # the start's grid, held fixed
+            lower[layout.fractions] = upper[layout.fractions] = x0[layout.fractions]
+        if window:
             for layout in self.layouts:
                 free = self.lower[layout.heading] < self.upper[layout.heading]
                 centre = x0[layout.heading]
@@ -575,6 +659,7 @@ class _Transcription:
                                                  self.upper[layout.heading])
         parameters = np.concatenate([factors, [_SMOOTHING if coarse else 0.0],
                                      self.eps2[coarse]])
+
         result = solver(x0=x0, lbx=lower, ubx=upper, lbg=self.g_lower,
                         ubg=self.g_upper, p=parameters, **extra)
         stats = solver.stats()
@@ -593,13 +678,13 @@ class _Transcription:
         for vehicle, layout in zip(self.mission.vehicles, self.layouts, strict=True):
             xy = x[layout.xy].reshape(2, -1).T
             if layout.turning:
-                step = x[layout.time] / self.nodes
-                leg = vehicle.speed / scale.speed * step
+                steps = x[layout.time] * x[layout.fractions]
                 psi, omega = x[layout.heading], x[layout.rate]
                 radius = vehicle.turn_radius / scale.length
                 pieces = [xy[:1]]
                 for i in range(self.nodes):
-                    turn = omega[i] * step
+                    leg = vehicle.speed / scale.speed * steps[i]
+                    turn = omega[i] * steps[i]
                     # A sub-arc of angle a on radius rho has sagitta rho (1 - cos(a/2)).
                     rho = leg / abs(turn) if abs(turn) > 1e-12 else np.inf
                     count = 1
@@ -621,8 +706,37 @@ class _Transcription:
         return out
 
     def refined(self, coarse: _Transcription, x: np.ndarray) -> np.ndarray:
-        """A guess on this (finer) grid from a solution on a coarser one, by the paths."""
-        return self.guess(coarse.paths(x))
+        """A start on this grid, twice as fine, from a solution on the coarse one: every
+        interval split in two halves of the same flow, so the start is the same path."""
+        assert self.nodes == 2 * coarse.nodes
+        fine = np.zeros(len(self.lower))
+        fine[self.final_slot] = x[coarse.final_slot]
+        for vehicle, mine, theirs in zip(self.mission.vehicles, self.layouts, coarse.layouts,
+                                         strict=True):
+            fine[mine.time] = total = x[theirs.time]
+            fractions = x[theirs.fractions]
+            fine[mine.fractions] = np.repeat(fractions / 2, 2)
+            xy = x[theirs.xy].reshape(2, -1)
+            heading = x[theirs.heading]
+            half_leg = vehicle.speed / self.scaling.speed * total * fractions / 2
+            if mine.turning:
+                omega = x[theirs.rate]
+                half_turn = omega * total * fractions / 2
+                chord = half_leg * np.sinc(half_turn / (2 * np.pi))
+                angle = heading[:-1] + half_turn / 2
+                middle = heading[:-1] + half_turn
+                states = np.empty(2 * coarse.nodes + 1)
+                states[0::2], states[1::2] = heading, middle
+                fine[mine.heading] = states
+                fine[mine.rate] = np.repeat(omega, 2)
+            else:
+                chord, angle = half_leg, heading
+                fine[mine.heading] = np.repeat(heading, 2)
+            nodes = np.empty((2, 2 * coarse.nodes + 1))
+            nodes[:, 0::2] = xy
+            nodes[:, 1::2] = xy[:, :-1] + chord * np.array([np.cos(angle), np.sin(angle)])
+            fine[mine.xy] = nodes.ravel()
+        return self._with_information(fine, coarse=False)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -686,7 +800,8 @@ def _verified(problem: _Transcription, x: np.ndarray, info: dict) -> tuple[dict,
 
 
 def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
-                 coarse: bool = False) -> _Attempt:
+                 coarse: bool = False, window: bool = False,
+                 quasi_newton: bool = False) -> _Attempt:
     """Solve from x0, then correct the requirements of the model by what the verifier says.
 
     After each solve, a target whose exact information is short, or (its constraint being
@@ -700,7 +815,8 @@ def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
     solves: list[dict] = []
     x, duals = x0, None
     if coarse:
-        x, duals, info = problem.solve(x, factors, coarse=True)
+        x, duals, info = problem.solve(x, factors, coarse=True, window=window,
+                                       quasi_newton=quasi_newton)
         info["coarse"] = True
         solves.append(info)
         if not info["success"]:  # this start is lost: do not spend more runs on it
@@ -708,7 +824,8 @@ def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
             return _Attempt(label, x, paths, plan, solves)
     best: _Attempt | None = None
     for round_ in range(_CORRECTIONS + 1):
-        x, duals, info = problem.solve(x, factors, multipliers=duals)
+        x, duals, info = problem.solve(x, factors, window=window and duals is None,
+                                       quasi_newton=quasi_newton, multipliers=duals)
         paths, plan = _verified(problem, x, info)
         solves.append(info)
         logger.info("baseline %s (N=%d, round %d): %s after %d iterations, t_f=%.6g, %s",
@@ -731,25 +848,38 @@ def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
     assert best is not None
     best.solves = solves
     return best
-    for round_ in range(_CORRECTIONS + 1):
-        x, duals, info = problem.solve(x, factors, multipliers=duals)
-        paths = problem.paths(x)
-        plan = make_plan(mission, [Tour(vid, points) for vid, points in paths.items()])
-        info["mission_time"] = plan.mission_time
-        info["verified"] = plan.ok
-        solves.append(info)
-        logger.info("baseline %s (N=%d, round %d): %s after %d iterations, t_f=%.6g, %s",
-                    label, problem.nodes, round_, info["status"], info["iterations"],
-                    plan.mission_time, "verified" if plan.ok else "NOT verified")
-        exact = plan.verification.collected
-        short = exact < mission.required
-        if plan.verification.end_errors or not short.any() or not info["success"]:
+
+
+# How a start is tried: (nodes at the polyline's corners, coarse first solve, heading window,
+# L-BFGS Hessian), in turn until one verifies. IPOPT's success from a given guess is erratic
+# here, and each way rescued starts that the others lost on the 20 missions of benchmark d:
+# corners are what finds poorly visible targets, whose pass radius is smaller than a grid
+# step (equal spacing cuts the corner that reaches into it); the coarse solve eases a rough
+# cold guess in; L-BFGS converged in under a second on two-vehicle polishes where the exact
+# Hessian ran out of iterations, and failed on others that the exact Hessian solved.
+# A warm start's result must come within this factor of the plan's t_f, or the next way is tried.
+_WARM_SLACK = 1e-4
+_WARM_TRIES = ((True, False, False, False), (True, False, False, True),
+               (True, False, True, False), (False, True, True, False))
+_COLD_TRIES = ((False, True, True, False), (True, False, False, False),
+               (True, False, False, True))
+
+
+def _solve_guess(problem: _Transcription, paths: Mapping[str, np.ndarray], label: str, *,
+                 warm: bool, good_enough: float = math.inf) -> list[_Attempt]:
+    """The attempts made from one start's paths: the ways of _WARM_TRIES (the planner's plan,
+    near an optimum) or _COLD_TRIES, in turn, until one verifies with a t_f of at most
+    good_enough (for a warm start: about the plan's own, which it must not lose)."""
+    attempts = []
+    tries = _WARM_TRIES if warm else _COLD_TRIES
+    for number, (corners, coarse, window, quasi_newton) in enumerate(tries):
+        x0 = problem.guess(paths, corners=corners, coarse=coarse)
+        attempts.append(_solve_start(problem, x0, label + (f" (try {number + 1})" if number
+                                                           else ""),
+                                     coarse=coarse, window=window, quasi_newton=quasi_newton))
+        if attempts[-1].plan.ok and attempts[-1].plan.mission_time <= good_enough:
             break
-        model = problem.model_information(x)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(exact > 0, model / exact, 2.0)
-        factors = np.where(short, np.maximum(factors, ratio * (1.0 + _MARGIN)), factors)
-    return _Attempt(label, x, paths, plan, solves)
+    return attempts
 
 
 def solve_baseline(mission: Mission, *, initial: Plan | None = None, starts: int = 3,
@@ -782,8 +912,11 @@ def solve_baseline(mission: Mission, *, initial: Plan | None = None, starts: int
     for order in orders:
         label = " | ".join(",".join(ids[j] for j in route) or "-" for route in order)
         guesses.append((f"order {label}", guess_paths(mission, order)))
-    attempts = [_solve_start(problem, problem.guess(paths), label, coarse=True)
-                for label, paths in guesses]
+    attempts = []
+    for label, paths in guesses:
+        warm = label == "warm"
+        attempts += _solve_guess(problem, paths, label, warm=warm, good_enough=(
+            initial.mission_time * (1 + _WARM_SLACK) if warm and initial else math.inf))
     best = min(attempts, key=lambda a: a.key)
     final, refinement = best, None
     if refine:
@@ -803,7 +936,7 @@ def solve_baseline(mission: Mission, *, initial: Plan | None = None, starts: int
         "nodes": nodes,
         "refine": refine,
         "final_nodes": 2 * nodes if final is not best else nodes,
-        "starts": len(attempts),
+        "starts": len(guesses),
         "warm_start": initial is not None,
         "seed": seed,
         "max_iterations": max_iterations,
@@ -881,9 +1014,11 @@ class Comparison:
 
 def compare(mission: Mission, *, time_limit: float = 10.0, iterations: int | None = None,
             seed: int = 0, starts: int = 3, nodes: int = 100, refine: bool = True,
-            max_iterations: int = 500, loiter_radius: float | None = None) -> Comparison:
+            max_iterations: int = 500, solve_time_limit: float | None = None,
+            loiter_radius: float | None = None) -> Comparison:
     """Run the planner, then the baseline warm-started from its plan (plus `starts` cold
-    starts), on the same mission. time_limit and iterations are the planner's."""
+    starts), on the same mission. time_limit and iterations are the planner's;
+    solve_time_limit bounds each IPOPT solve (seconds)."""
     from .planner import plan  # the planner is only needed here and for warm starts
 
     began = time.perf_counter()
@@ -891,7 +1026,8 @@ def compare(mission: Mission, *, time_limit: float = 10.0, iterations: int | Non
                    loiter_radius=loiter_radius)
     middle = time.perf_counter()
     baseline = solve_baseline(mission, initial=planned, starts=starts, nodes=nodes,
-                              refine=refine, seed=seed, max_iterations=max_iterations)
+                              refine=refine, seed=seed, max_iterations=max_iterations,
+                              time_limit=solve_time_limit)
     return Comparison(planned, baseline, middle - began, time.perf_counter() - middle)
 
 

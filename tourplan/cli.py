@@ -165,7 +165,7 @@ def _batch_command(args: argparse.Namespace) -> int:
 # --- baseline and compare (issue 5); the logic is in tourplan.baseline ---
 def _baseline_settings(args: argparse.Namespace) -> dict:
     return dict(starts=args.starts, nodes=args.nodes, refine=not args.no_refine, seed=args.seed,
-                max_iterations=args.max_iterations)
+                max_iterations=args.max_iterations, solve_time_limit=args.solve_time_limit)
 
 
 def _baseline_command(args: argparse.Namespace) -> int:
@@ -176,7 +176,9 @@ def _baseline_command(args: argparse.Namespace) -> int:
     mission = read_mission(args.targets, args.vehicles, args.sensor)
     initial = None if args.cold else warm_start_plan(
         mission, time_limit=args.time_limit, iterations=args.iterations, seed=args.seed)
-    result = solve_baseline(mission, initial=initial, **_baseline_settings(args))
+    settings = _baseline_settings(args)
+    settings["time_limit"] = settings.pop("solve_time_limit")
+    result = solve_baseline(mission, initial=initial, **settings)
     if not result.ok:  # the planner only returns verified plans; never write one that is not
         raise SolverError("internal: the plan did not verify; nothing was written")
     write_plan(result, args.out, picture=not args.no_picture)
@@ -239,6 +241,9 @@ def _baseline_arguments(parser: argparse.ArgumentParser) -> None:
                         help="skip the second solve on the finer grid")
     parser.add_argument("--max-iterations", type=int, default=500,
                         help="IPOPT iterations per solve (default 500)")
+    parser.add_argument("--solve-time-limit", type=_positive_float, default=60.0,
+                        help="wall seconds per IPOPT solve (default 60): a solve that does "
+                        "not converge stops there, and the next way or start is tried")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--time-limit", type=_positive_float, default=10.0,
                         help="the planner's time limit, for the warm start (default 10)")

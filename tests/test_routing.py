@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import itertools
+import math
+
 import numpy as np
 import pytest
 
@@ -13,12 +16,12 @@ def _matrix(points: np.ndarray) -> np.ndarray:
 
 
 def test_tiny_distances_still_route_optimally():
-    """Costs are scaled before rounding: a millimetre-scale square is toured optimally (a float
+    """Costs are scaled before rounding: a millimetre-scale grid is toured optimally (a float
     callback would round every arc to 0 and return an arbitrary order)."""
-    square = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=float) * 1e-3
-    problem = RoutingProblem(_matrix(square), (1, 2, 3), (0,), (0,), (1.0,))
-    routes = solve_routing(problem, iterations=20)
-    assert routes.makespan == pytest.approx(4e-3)
+    grid = np.array([[x, y] for x in range(4) for y in range(4)], dtype=float) * 1e-3
+    problem = RoutingProblem(_matrix(grid), tuple(range(1, 16)), (0,), (0,), (1.0,))
+    routes = solve_routing(problem, iterations=20)  # 15 visits: past the exact routing
+    assert routes.makespan == pytest.approx(16e-3)  # a 4 x 4 grid is toured in unit steps
     assert routes.stats["ortools"]["cost_unit_s"] > 0
 
 
@@ -48,7 +51,7 @@ def test_improvement_moves_visits_off_the_longest_route():
     problem = RoutingProblem(_matrix(points), tuple(range(2, 14)), (0, 1), (0, 1), (1.0, 1.0))
     lopsided = [list(range(2, 14)), []]
     before = route_times(problem, lopsided).max()
-    orders, moves = improve_min_max(problem, lopsided, time_limit=5.0)
+    orders, moves = improve_min_max(problem, lopsided, time_limit=60.0, max_moves=2000)
     after = route_times(problem, orders).max()
     assert moves > 0 and after < 0.8 * before
     assert sorted(sum(orders, [])) == list(range(2, 14))
@@ -92,3 +95,30 @@ def test_single_vehicle_search_reaches_a_known_optimum():
     perimeter = 40 * 2 * 10 * np.sin(np.pi / 40)
     assert route_times(problem, orders)[0] == pytest.approx(perimeter, rel=1e-9)
     assert rounds > 0
+
+
+def test_exact_routes_match_brute_force_on_tiny_problems():
+    """Up to a handful of visits, routing is exact: the makespan equals that of the best of
+    every assignment and order (fixed and free ends, unequal speeds, service at the nodes)."""
+    rng = np.random.default_rng(11)
+    for _ in range(25):
+        n, m = int(rng.integers(1, 6)), int(rng.integers(1, 4))
+        points = rng.uniform(0.0, 100.0, (n + m + 1, 2))
+        distances = np.hypot(*(points[:, None] - points[None]).transpose(2, 0, 1))
+        ends = tuple(None if rng.random() < 0.5 else n + m for _ in range(m))
+        problem = RoutingProblem(distances, tuple(range(n)), tuple(range(n, n + m)), ends,
+                                 tuple(rng.uniform(0.5, 2.0, m)), rng.uniform(0.0, 5.0, n + m + 1))
+        routes = solve_routing(problem, time_limit=1.0)
+        assert routes.stats["solver"] == "exact"
+        assert sorted(j for order in routes.orders for j in order) == list(range(n))
+        best = math.inf
+        for owner in itertools.product(range(m), repeat=n):
+            longest = 0.0
+            for v in range(m):
+                mine = [j for j in range(n) if owner[j] == v]
+                empty: list[tuple[int, ...]] = [()] * m
+                longest = max(longest, min(
+                    route_times(problem, empty[:v] + [order] + empty[v + 1:])[v]
+                    for order in itertools.permutations(mine)))
+            best = min(best, longest)
+        assert routes.makespan == pytest.approx(best, rel=1e-12)

@@ -99,7 +99,13 @@ _LEG_CAP = 100.0
 # In that first solve, the rate is regularised this many times more (eps_j = 0.3 x pass radius:
 # a leg through a target then collects at most ~40 times the requirement, not ~1e6 times).
 _COARSE_FACTOR = 30.0
-# In that first solve, headings stay within this many radians of the guess's.
+# In a solve from a guess, every node stays within this fraction of the mission's extent of
+# the guess's node: a trust region. Without it, IPOPT's first steps could carry the path far
+# from the guess and not come back (on benchmark d, polishing two-vehicle plans ran out of
+# iterations at t_f 30-100 % above the plan's); with it, 19 of 20 polishes converged from
+# the first try. The defect-correction re-solves that follow are free of it.
+_TRUST_BOX = 0.1
+# With a window (`_Transcription.solve`), headings stay within this many radians of the guess's.
 _HEADING_WINDOW = 0.5 * math.pi
 # Gauss-Legendre points per interval for the quadrature of the rate along an arc.
 _GAUSS_POINTS = 6
@@ -107,8 +113,8 @@ _GAUSS_POINTS = 6
 _GRADED_POINTS = 8
 # Weight of the mean vehicle time next to t_f in the objective: vehicles that are not the last
 # to finish stop early. With a tiny weight (1e-3), such a vehicle's path hardly changes the
-# objective, and IPOPT's steps in it blew up on two-vehicle missions (4 of 5 polishes of the
-# planner's plan failed); with 0.1 they converge, at a t_f within 0.03 % of the best seen.
+# objective, and IPOPT's steps in it blew up on two-vehicle missions (3 of the first 4
+# polishes of the planner's plan on benchmark d failed); with 0.1 they converged.
 _IDLE_WEIGHT = 0.1
 # IPOPT settings beyond the defaults.
 _IPOPT: dict[str, object] = {"ipopt.tol": 1e-8, "ipopt.constr_viol_tol": 1e-9}
@@ -641,7 +647,8 @@ class _Transcription:
         the constraint's derivatives explode). window: keep the headings within
         _HEADING_WINDOW of x0's, since IPOPT's Newton steps in the headings can be huge (a
         heading moves a node by only V h per radian) and fold legs over. quasi_newton: see
-        `_solver`."""
+        `_solver`. A solve from a guess (no multipliers) keeps every node within _TRUST_BOX
+        of x0's; the re-solves that follow are free of it."""
         started = time.perf_counter()
         solver = self._solver(multipliers is not None, quasi_newton)
         extra = {} if multipliers is None else {"lam_x0": multipliers[0],
@@ -657,6 +664,10 @@ class _Transcription:
                                                  self.lower[layout.heading])
                 upper[layout.heading] = np.where(free, centre + _HEADING_WINDOW,
                                                  self.upper[layout.heading])
+        if multipliers is None:  # from a guess: a trust region around it
+            for layout in self.layouts:
+                lower[layout.xy] = np.maximum(lower[layout.xy], x0[layout.xy] - _TRUST_BOX)
+                upper[layout.xy] = np.minimum(upper[layout.xy], x0[layout.xy] + _TRUST_BOX)
         parameters = np.concatenate([factors, [_SMOOTHING if coarse else 0.0],
                                      self.eps2[coarse]])
 

@@ -64,6 +64,7 @@ import numpy as np
 from .errors import InfeasibleError, InputError
 from .geometry import visibility_disks
 from .mission import Mission, Sensor
+from .routing import EXACT_MAX_VISITS, RoutingProblem, exact_routes
 from .sensing import approach_radius, pass_radius
 from .tours import Plan, Tour, make_plan
 from .verify import collected_information
@@ -189,11 +190,15 @@ def candidate_orders(mission: Mission, count: int, *, seed: int = 0
     """The `count` best visiting orders (per vehicle, target indices) by the cheap estimate.
 
     One vehicle and at most 7 targets: all orders are ranked. Otherwise, local optima of a
-    relocate search (move one target to any place of any vehicle) from seeded random starts.
+    relocate search (move one target to any place of any vehicle) from seeded random starts,
+    and (for a handful of targets) the exact min-max routes through the centres.
     """
     n, m = len(mission.targets), len(mission.vehicles)
     _, approach = _radii(mission, min(v.gain for v in mission.vehicles))
     scored: dict[tuple[tuple[int, ...], ...], float] = {}
+    if n <= EXACT_MAX_VISITS:
+        order = _centre_routes(mission)
+        scored[order] = _order_cost(mission, order, approach)
     if m == 1 and n <= 7:
         for perm in itertools.permutations(range(n)):
             order = (tuple(perm),)
@@ -229,6 +234,23 @@ def candidate_orders(mission: Mission, count: int, *, seed: int = 0
             scored[tuple(tuple(r) for r in routes)] = cost
     ranked = sorted(scored, key=lambda order: (scored[order], order))
     return ranked[:max(1, count)]
+
+
+def _centre_routes(mission: Mission) -> tuple[tuple[int, ...], ...]:
+    """The visiting order of least makespan through the target centres (exact)."""
+    vehicles = mission.vehicles
+    n, m = len(mission.targets), len(vehicles)
+    points = np.vstack([mission.positions, [v.start for v in vehicles]]
+                       + [[v.end] for v in vehicles if v.end is not None])
+    ends, following = [], n + m
+    for vehicle in vehicles:
+        ends.append(None if vehicle.end is None else following)
+        following += vehicle.end is not None
+    distances = np.hypot(points[:, None, 0] - points[None, :, 0],
+                         points[:, None, 1] - points[None, :, 1])
+    problem = RoutingProblem(distances, tuple(range(n)), tuple(range(n, n + m)), tuple(ends),
+                             tuple(v.speed for v in vehicles))
+    return tuple(tuple(route) for route in exact_routes(problem))
 
 
 def _unit(vector: np.ndarray) -> np.ndarray:

@@ -20,7 +20,8 @@ import numpy as np
 from numba import njit
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
-__all__ = ["RoutingProblem", "Routes", "solve_routing", "route_times", "improve_min_max",
+__all__ = ["EXACT_MAX_VISITS", "RoutingProblem", "Routes", "solve_routing", "route_times",
+           "exact_routes", "improve_min_max",
            "CloseEnoughTour", "solve_close_enough"]
 
 log = logging.getLogger("tourplan")
@@ -36,7 +37,7 @@ _STALL_BASE, _STALL_PER_VISIT = 20_000, 200  # ruin-and-recreate rounds without 
 # Up to this many visits, routes are found exactly (`exact_routes`: 2^n n^2 steps per vehicle
 # and 3^n per vehicle for the split, milliseconds compiled), where a clocked search given a
 # tenth of a second missed the best split of 7 targets between 2 vehicles by 18 % in t_f.
-_EXACT_MAX_VISITS = 12
+EXACT_MAX_VISITS = 12
 
 
 @dataclass(frozen=True)
@@ -120,7 +121,7 @@ def solve_routing(problem: RoutingProblem, *, time_limit: float = 10.0,
     if not problem.visits:
         orders = tuple(() for _ in problem.starts)
         return Routes(orders, route_times(problem, orders), {"solver": "none"})
-    if len(set(problem.visits)) <= _EXACT_MAX_VISITS:
+    if len(set(problem.visits)) <= EXACT_MAX_VISITS:
         orders = exact_routes(problem)
         times = route_times(problem, orders)
         return Routes(orders, times, {"solver": "exact", "makespan": float(times.max()),

@@ -17,7 +17,7 @@ from .instances import data_dir
 from .report import environment, load_results, store_suite, write_markdown, write_plots
 
 HERE = Path(__file__).resolve().parent
-DEFAULT_LIMITS = {"tsp": 10.0, "mtsp": 60.0, "cetsp": 10.0, "control": 5.0, "scaling": 10.0}
+DEFAULT_LIMITS = {"tsp": 10.0, "mtsp": 60.0, "cetsp": 10.0, "control": 0.5, "scaling": 10.0}
 
 
 def _say(message: str) -> None:

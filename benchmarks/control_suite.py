@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from tourplan.baseline import solve_baseline
 from tourplan.mission import Mission, Sensor, Target, Vehicle
 from tourplan.planner import plan
 
@@ -43,11 +44,6 @@ def run_control(*, count: int, time_limit: float, seed: int,
                 ) -> tuple[list[dict], dict]:
     """Planner vs. baseline (multi-start) vs. baseline polished from the planner's plan.
     nodes, max_iterations and baseline_time_limit (per IPOPT solve) size the baseline."""
-    try:
-        from tourplan.baseline import solve_baseline
-    except ImportError as error:  # the baseline is another engineer's work in progress
-        report(f"control: tourplan.baseline not available ({error})")
-        return [], {"skipped": f"tourplan.baseline not importable: {error}"}
     rows = []
     for index in range(count):
         mission = random_mission(index, seed=seed)

@@ -67,7 +67,8 @@ def environment() -> dict:
         except metadata.PackageNotFoundError:
             pass
     try:
-        dirty = bool(subprocess.run(["git", "status", "--porcelain", "tourplan", "benchmarks"],
+        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--", "tourplan",
+                                     "benchmarks/*.py", "pyproject.toml"],
                                     cwd=HERE.parent, capture_output=True, text=True,
                                     check=True).stdout.strip())
     except (OSError, subprocess.CalledProcessError):
@@ -75,7 +76,8 @@ def environment() -> dict:
     return {"date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
             "uncommitted_changes": dirty,
             "machine": f"{_cpu()}, {os.cpu_count()} cores, {platform.system()} "
-                       f"{platform.release()} (shared with other engineers' test runs)",
+                       f"{platform.release()}",
+            "load_average_at_start": round(os.getloadavg()[0], 2),
             "versions": versions, "commit": _commit()}
 
 
@@ -188,7 +190,11 @@ def _header(suite: dict) -> list[str]:
     env = suite["environment"]
     versions = ", ".join(f"{k} {v}" for k, v in env["versions"].items())
     settings = "; ".join(f"{k}: {v}" for k, v in suite["settings"].items())
-    return [f"*Measured {env['date']} at commit {env['commit']} on {env['machine']}.*  ",
+    load = (f", load average {env['load_average_at_start']} at the start"
+            if "load_average_at_start" in env else "")
+    dirty = " (with uncommitted code changes)" if env.get("uncommitted_changes") is True else ""
+    return [f"*Measured {env['date']} at commit {env['commit']}{dirty} on {env['machine']}"
+            f"{load}.*  ",
             f"*Versions: {versions}.*  ", f"*Settings: {settings}.*", ""]
 
 

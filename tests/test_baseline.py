@@ -125,6 +125,26 @@ def test_at_least_as_good_as_the_planner(two_targets):
     assert result.mission_time <= planned.mission_time * (1 + 1e-9)
 
 
+def test_a_start_far_behind_the_best_is_abandoned():
+    """Of three targets, the orders A, C, B and B, A, C end far behind the planner's order
+    A, B, C: those starts are given up after their first solve, and the best verified result
+    is that of A, B, C."""
+    from tourplan.planner import plan as planner
+
+    targets = (Target("A", 10.0, 0.0, k=1.5, info=1.0), Target("B", 20.0, 8.0, k=1.5, info=1.0),
+               Target("C", 30.0, -4.0, k=1.2, info=1.0))
+    mission = Mission(targets, (Vehicle("v", 0.0, 0.0, speed=1.0, bandwidth=1.0),))
+    planned = planner(mission, iterations=50, seed=0)
+    result = solve_baseline(mission, initial=planned, starts=3, nodes=40, refine=False,
+                            max_iterations=300)
+    attempts = result.solver["attempts"]
+    abandoned = [a for a in attempts if a["abandoned"]]
+    assert [a["start"] for a in abandoned] == ["order A,C,B", "order B,A,C"]
+    assert all(a["solves"][-1]["mission_time"] > 1.1 * result.mission_time for a in abandoned)
+    assert result.ok and result.mission_time <= planned.mission_time * (1 + 1e-9)
+    assert visiting_orders(result)["v"] == ("A", "B", "C")
+
+
 def test_same_seed_same_paths(two_targets):
     """IPOPT and the seeded start search are deterministic: same inputs, same points."""
     first = solve_baseline(two_targets, nodes=20, starts=2, refine=False, seed=3)

@@ -814,6 +814,7 @@ class _Attempt:
     paths: dict[str, np.ndarray]
     plan: Plan
     solves: list[dict]
+    abandoned: bool = False
 
     @property
     def key(self) -> tuple[int, float]:
@@ -833,14 +834,16 @@ def _verified(problem: _Transcription, x: np.ndarray, info: dict) -> tuple[dict,
 
 
 def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
-                 coarse: bool = False, window: bool = False,
-                 quasi_newton: bool = False) -> _Attempt:
+                 coarse: bool = False, window: bool = False, quasi_newton: bool = False,
+                 abandon_above: float = math.inf) -> _Attempt:
     """Solve from x0, then correct the requirements of the model by what the verifier says.
 
     After each solve, a target whose exact information is short, or (its constraint being
     active) more than 3 margins over, gets its requirement in the NLP scaled by model/exact,
     and the NLP is solved again from its own solution and multipliers. The best verified
-    round is kept (the last one when none verifies).
+    round is kept (the last one when none verifies). A start whose first solve ends with a
+    t_f above abandon_above is given up (`_Attempt.abandoned`): the re-solves only polish the
+    local optimum it is in.
     """
     mission = problem.mission
     required = mission.required
@@ -852,9 +855,10 @@ def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
                                        quasi_newton=quasi_newton)
         info["coarse"] = True
         solves.append(info)
-        if not info["success"]:  # this start is lost: do not spend more runs on it
-            paths, plan = _verified(problem, x, info)
-            return _Attempt(label, x, paths, plan, solves)
+        paths, plan = _verified(problem, x, info)
+        if not info["success"] or plan.mission_time > abandon_above:
+            return _Attempt(label, x, paths, plan, solves,  # do not spend more runs on it
+                            abandoned=plan.mission_time > abandon_above)
     best: _Attempt | None = None
     for round_ in range(_CORRECTIONS + 1):
         x, duals, info = problem.solve(x, factors, window=window and duals is None,
@@ -868,6 +872,9 @@ def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
         if best is None or attempt.key < best.key or not best.plan.ok:
             best = attempt
         if plan.verification.end_errors or not info["success"]:
+            break
+        if round_ == 0 and not coarse and plan.mission_time > abandon_above:
+            best.abandoned = True
             break
         exact = plan.verification.collected
         model = problem.model_information(x)
@@ -892,6 +899,11 @@ def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
 # Hessian ran out of iterations, and failed on others that the exact Hessian solved.
 # A warm start's result must come within this factor of the plan's t_f, or the next way is tried.
 _WARM_SLACK = 1e-4
+# A start whose first solve comes out this many times longer than the best verified t_f so far
+# is abandoned: the re-solves only polish the local optimum it is in, and on the 20 missions of
+# benchmark d they shortened a start's t_f by at most 3.6 % (median 0.3 %). Such a start can
+# be costly: on a 3-target mission (tests), t_f 96.6 against 34.5 took 5 of the 7.4 s.
+_ABANDON_FACTOR = 1.1
 _WARM_TRIES = ((True, False, False, False), (True, False, False, True),
                (True, False, True, False), (False, True, True, False))
 _COLD_TRIES = ((False, True, True, False), (True, False, False, False),
@@ -899,18 +911,22 @@ _COLD_TRIES = ((False, True, True, False), (True, False, False, False),
 
 
 def _solve_guess(problem: _Transcription, paths: Mapping[str, np.ndarray], label: str, *,
-                 warm: bool, good_enough: float = math.inf) -> list[_Attempt]:
+                 warm: bool, good_enough: float = math.inf,
+                 abandon_above: float = math.inf) -> list[_Attempt]:
     """The attempts made from one start's paths: the ways of _WARM_TRIES (the planner's plan,
     near an optimum) or _COLD_TRIES, in turn, until one verifies with a t_f of at most
-    good_enough (for a warm start: about the plan's own, which it must not lose)."""
+    good_enough (for a warm start: about the plan's own, which it must not lose), or one is
+    abandoned (see `_solve_start`)."""
     attempts = []
     tries = _WARM_TRIES if warm else _COLD_TRIES
     for number, (corners, coarse, window, quasi_newton) in enumerate(tries):
         x0 = problem.guess(paths, corners=corners, coarse=coarse)
         attempts.append(_solve_start(problem, x0, label + (f" (try {number + 1})" if number
                                                            else ""),
-                                     coarse=coarse, window=window, quasi_newton=quasi_newton))
-        if attempts[-1].plan.ok and attempts[-1].plan.mission_time <= good_enough:
+                                     coarse=coarse, window=window, quasi_newton=quasi_newton,
+                                     abandon_above=abandon_above))
+        if attempts[-1].abandoned or (attempts[-1].plan.ok
+                                      and attempts[-1].plan.mission_time <= good_enough):
             break
     return attempts
 
@@ -945,11 +961,13 @@ def solve_baseline(mission: Mission, *, initial: Plan | None = None, starts: int
     for order in orders:
         label = " | ".join(",".join(ids[j] for j in route) or "-" for route in order)
         guesses.append((f"order {label}", guess_paths(mission, order)))
-    attempts = []
+    attempts: list[_Attempt] = []
     for label, paths in guesses:
         warm = label == "warm"
+        verified = [a.plan.mission_time for a in attempts if a.plan.ok]
         attempts += _solve_guess(problem, paths, label, warm=warm, good_enough=(
-            initial.mission_time * (1 + _WARM_SLACK) if warm and initial else math.inf))
+            initial.mission_time * (1 + _WARM_SLACK) if warm and initial else math.inf),
+            abandon_above=_ABANDON_FACTOR * min(verified, default=math.inf))
     best = min(attempts, key=lambda a: a.key)
     final, refinement = best, None
     if refine:
@@ -978,8 +996,8 @@ def solve_baseline(mission: Mission, *, initial: Plan | None = None, starts: int
         "margin": _MARGIN,
         "best_start": best.label,
         "attempts": [{"start": a.label, "solves": a.solves,
-                      "mission_time": a.plan.mission_time, "verified": a.plan.ok}
-                     for a in attempts],
+                      "mission_time": a.plan.mission_time, "verified": a.plan.ok,
+                      "abandoned": a.abandoned} for a in attempts],
         "refinement": refinement,
         "verified": final.plan.ok,
         "wall_time": wall,

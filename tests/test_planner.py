@@ -160,3 +160,19 @@ def test_interrupt_keeps_the_best_verified_plan_when_asked(monkeypatch):
     calls.clear()
     with pytest.raises(KeyboardInterrupt):
         plan(mission, **FAST)
+
+
+@pytest.mark.parametrize("sensor", [Sensor.LOW_SNR, Sensor.SHANNON])
+def test_turn_radius_vehicle_avoids_loops_at_small_disks(sensor):
+    """Four poorly visible targets around the start, a 5 m turn radius: straight-line routing
+    likes d, a, b, c, whose sharp turn at d costs a full loop (t_f 42.4 s before the planner
+    chose headings and orders by the Dubins lengths it flies); c, b, a, d with the headings
+    chosen needs none. The optimal-control baseline reaches 29.35 s (low-snr) on this mission."""
+    positions = {"a": (10.0, 8.0), "b": (20.0, -4.0), "c": (4.0, -9.0), "d": (-6.0, 5.0)}
+    mission = Mission(tuple(Target(n, x, y, k=0.6, info=1.0) for n, (x, y) in positions.items()),
+                      (Vehicle("v", 0.0, 0.0, speed=2.0, bandwidth=1.5, turn_radius=5.0),),
+                      sensor)
+    result = plan(mission, iterations=50, seed=0)
+    assert result.ok
+    assert result.tours[0].target_ids == ("c", "b", "a", "d")
+    assert result.mission_time < 30.0

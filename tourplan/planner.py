@@ -29,7 +29,7 @@ from scipy.spatial.distance import cdist
 
 from .errors import InfeasibleError
 from .geometry import visibility_disks
-from .mission import Mission, Sensor
+from .mission import Mission, Sensor, Vehicle
 from .refine import shortest_through_disks, tour_path
 from .routing import Routes, RoutingProblem, improve_min_max, route_times, solve_routing
 from .sensing import approach_radius, rate
@@ -56,6 +56,9 @@ _DECOMPOSE_ABOVE = 400
 _COST_SHRINKS = (1.0, 0.6, 0.3, 0.0)
 _ROUTING_SHARE = 0.8
 _EXPECTED_VERIFICATIONS = 4  # refine-verify rounds after routing: first, repairs, growth
+# Routes of turn-radius vehicles up to this many targets get 2-opt on the lengths they fly
+# (each move costs one refinement, an SOCP); longer ones only have their reverse tried.
+_TURN_AWARE_MAX = 12
 _MAX_LOITER_LAPS = 10_000
 
 
@@ -177,6 +180,7 @@ def _plan_variant(mission: Mission, initial: _State, pass_radii: np.ndarray, shr
     problem = _routing_problem(mission, state, shrink)
     routes = _route(problem, time_limit=time_limit, iterations=iterations, seed=seed)
     orders = [list(o) for o in routes.orders]
+    _order_for_turning(mission, orders, state, deadline)
     _use_approach_radii(mission, orders, state)
     tours, result = _refine_and_verify(mission, orders, state)
     repairs = 0
@@ -356,25 +360,61 @@ def _use_approach_radii(mission: Mission, orders: list[list[int]], state: _State
                 _start_loiter(mission, state, j, vehicle.gain)
 
 
+def _refined_tour(mission: Mission, vehicle: Vehicle, order: list[int], state: _State) -> Tour:
+    """The vehicle's tour through its targets in this order: turning points inside the disks,
+    loiters, and Dubins curves for a turn radius."""
+    if not order:
+        return Tour(vehicle.id, [vehicle.start] + ([vehicle.end] if vehicle.end else []), ())
+    index = np.asarray(order)
+    centres = mission.positions[index]
+    turning = shortest_through_disks(np.asarray(vehicle.start), centres, state.radii[index],
+                                     None if vehicle.end is None else np.asarray(vehicle.end))
+    loiters = [(centres[i], float(state.loiter_radius[j]), float(state.loiter_sweep[j]))
+               if state.loiter_sweep[j] > 0 else None for i, j in enumerate(order)]
+    points = tour_path(np.asarray(vehicle.start), turning, loiters,
+                       turn_radius=vehicle.turn_radius, start_heading=vehicle.heading,
+                       end=None if vehicle.end is None else np.asarray(vehicle.end))
+    return Tour(vehicle.id, points, tuple(mission.targets[j].id for j in order))
+
+
 def _refine_and_verify(mission: Mission, orders: list[list[int]], state: _State
                        ) -> tuple[list[Tour], Verification]:
-    tours = []
-    for vehicle, order in zip(mission.vehicles, orders, strict=True):
-        if not order:
-            tours.append(Tour(vehicle.id, [vehicle.start] + ([vehicle.end] if vehicle.end
-                                                             else []), ()))
-            continue
-        index = np.asarray(order)
-        centres = mission.positions[index]
-        turning = shortest_through_disks(np.asarray(vehicle.start), centres, state.radii[index],
-                                         None if vehicle.end is None else np.asarray(vehicle.end))
-        loiters = [(centres[i], float(state.loiter_radius[j]), float(state.loiter_sweep[j]))
-                   if state.loiter_sweep[j] > 0 else None for i, j in enumerate(order)]
-        points = tour_path(np.asarray(vehicle.start), turning, loiters,
-                           turn_radius=vehicle.turn_radius, start_heading=vehicle.heading,
-                           end=None if vehicle.end is None else np.asarray(vehicle.end))
-        tours.append(Tour(vehicle.id, points, tuple(mission.targets[j].id for j in order)))
+    tours = [_refined_tour(mission, vehicle, order, state)
+             for vehicle, order in zip(mission.vehicles, orders, strict=True)]
     return tours, verify(mission, {t.vehicle_id: t.points for t in tours})
+
+
+def _order_for_turning(mission: Mission, orders: list[list[int]], state: _State,
+                       deadline: float | None) -> None:
+    """Re-order the routes of turn-radius vehicles by the length they really fly.
+
+    Routing sees straight-line costs, to which a route and its reverse are nearly alike; with
+    a turn radius they are not (a sharp turn at a small disk costs a loop of that radius: on
+    four poorly visible targets around the start with a 5 m radius, 42.4 s against 29.3 s).
+    So the reversed route is tried, and on routes of up to _TURN_AWARE_MAX targets every
+    segment reversal (2-opt on Dubins lengths, the best move each round), while one shortens
+    the refined tour."""
+    for v, vehicle in enumerate(mission.vehicles):
+        order = orders[v]
+        if vehicle.turn_radius <= 0 or len(order) < 2:
+            continue
+
+        def length(candidate: list[int], vehicle: Vehicle = vehicle) -> float:
+            points = _refined_tour(mission, vehicle, candidate, state).points
+            return float(np.hypot(*np.diff(points, axis=0).T).sum())
+
+        best = length(order)
+        size = len(order)
+        spans = ([(i, j) for i in range(size - 1) for j in range(i + 1, size)]
+                 if size <= _TURN_AWARE_MAX else [(0, size - 1)])
+        while deadline is None or time.perf_counter() < deadline:
+            moves = [order[:i] + order[i:j + 1][::-1] + order[j + 1:] for i, j in spans]
+            lengths = [length(candidate) for candidate in moves]
+            shortest = int(np.argmin(lengths))
+            if lengths[shortest] >= best * (1 - 1e-9):
+                break
+            order, best = moves[shortest], lengths[shortest]
+        orders[v] = order
 
 
 def _repair(mission: Mission, state: _State, result: Verification,

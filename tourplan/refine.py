@@ -22,6 +22,7 @@ __all__ = [
     "shortest_through_disks",
     "CHORD_ANGLE",
     "circle_arc",
+    "dubins_length",
     "dubins_path",
     "tour_path",
 ]
@@ -110,44 +111,56 @@ def circle_arc(centre: np.ndarray, radius: float, start_angle: float, sweep: flo
     return np.asarray(centre) + radius * np.c_[np.cos(angles), np.sin(angles)]
 
 
-def _mod2pi(angle: float) -> float:
+def _mod2pi(angle: np.ndarray | float) -> np.ndarray | float:
     return angle % (2.0 * math.pi)
 
 
-def _dubins_words(alpha: float, beta: float, d: float) -> list[tuple[str, tuple[float, ...]]]:
-    """Candidate Dubins paths in normalised form (turn radius 1): word and segment lengths."""
-    sa, sb, ca, cb = math.sin(alpha), math.sin(beta), math.cos(alpha), math.cos(beta)
-    cab = math.cos(alpha - beta)
-    words = []
-    p2 = 2 + d * d - 2 * cab + 2 * d * (sa - sb)  # LSL
-    if p2 >= 0:
-        tmp = math.atan2(cb - ca, d + sa - sb)
-        words.append(("LSL", (_mod2pi(tmp - alpha), math.sqrt(p2), _mod2pi(beta - tmp))))
-    p2 = 2 + d * d - 2 * cab + 2 * d * (sb - sa)  # RSR
-    if p2 >= 0:
-        tmp = math.atan2(ca - cb, d - sa + sb)
-        words.append(("RSR", (_mod2pi(alpha - tmp), math.sqrt(p2), _mod2pi(tmp - beta))))
-    p2 = -2 + d * d + 2 * cab + 2 * d * (sa + sb)  # LSR
-    if p2 >= 0:
-        p = math.sqrt(p2)
-        tmp = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
-        words.append(("LSR", (_mod2pi(tmp - alpha), p, _mod2pi(tmp - _mod2pi(beta)))))
-    p2 = -2 + d * d + 2 * cab - 2 * d * (sa + sb)  # RSL
-    if p2 >= 0:
-        p = math.sqrt(p2)
-        tmp = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
-        words.append(("RSL", (_mod2pi(alpha - tmp), p, _mod2pi(beta - tmp))))
-    tmp = (6.0 - d * d + 2 * cab + 2 * d * (sa - sb)) / 8.0  # RLR
-    if abs(tmp) <= 1:
-        p = _mod2pi(2 * math.pi - math.acos(tmp))
-        t = _mod2pi(alpha - math.atan2(ca - cb, d - sa + sb) + p / 2.0)
-        words.append(("RLR", (t, p, _mod2pi(alpha - beta - t + p))))
-    tmp = (6.0 - d * d + 2 * cab + 2 * d * (sb - sa)) / 8.0  # LRL
-    if abs(tmp) <= 1:
-        p = _mod2pi(2 * math.pi - math.acos(tmp))
-        t = _mod2pi(-alpha + math.atan2(-ca + cb, d + sa - sb) + p / 2.0)
-        words.append(("LRL", (t, p, _mod2pi(_mod2pi(beta) - alpha + 2 * p))))
-    return words
+_WORDS = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
+
+
+def _dubins_words(alpha: np.ndarray, beta: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """The six Dubins paths in normalised form (turn radius 1), elementwise over arrays of
+    poses: segment lengths of shape (6, 3, *shape) in the order of _WORDS, NaN where a word
+    does not exist."""
+    sa, sb, ca, cb = np.sin(alpha), np.sin(beta), np.cos(alpha), np.cos(beta)
+    cab = np.cos(alpha - beta)
+    with np.errstate(invalid="ignore"):
+        lsl = np.sqrt(2 + d * d - 2 * cab + 2 * d * (sa - sb))
+        rsr = np.sqrt(2 + d * d - 2 * cab + 2 * d * (sb - sa))
+        lsr = np.sqrt(-2 + d * d + 2 * cab + 2 * d * (sa + sb))
+        rsl = np.sqrt(-2 + d * d + 2 * cab - 2 * d * (sa + sb))
+        rlr = _mod2pi(2 * math.pi - np.arccos((6.0 - d * d + 2 * cab + 2 * d * (sa - sb)) / 8.0))
+        lrl = _mod2pi(2 * math.pi - np.arccos((6.0 - d * d + 2 * cab + 2 * d * (sb - sa)) / 8.0))
+    tmp_lsl = np.arctan2(cb - ca, d + sa - sb)
+    tmp_rsr = np.arctan2(ca - cb, d - sa + sb)
+    tmp_lsr = np.arctan2(-ca - cb, d + sa + sb) - np.arctan2(-2.0, lsr)
+    tmp_rsl = np.arctan2(ca + cb, d - sa - sb) - np.arctan2(2.0, rsl)
+    t_rlr = _mod2pi(alpha - tmp_rsr + rlr / 2.0)
+    t_lrl = _mod2pi(-alpha + np.arctan2(-ca + cb, d + sa - sb) + lrl / 2.0)
+    words = np.array([
+        [_mod2pi(tmp_lsl - alpha), lsl, _mod2pi(beta - tmp_lsl)],
+        [_mod2pi(alpha - tmp_rsr), rsr, _mod2pi(tmp_rsr - beta)],
+        [_mod2pi(tmp_lsr - alpha), lsr, _mod2pi(tmp_lsr - _mod2pi(beta))],
+        [_mod2pi(alpha - tmp_rsl), rsl, _mod2pi(beta - tmp_rsl)],
+        [t_rlr, rlr, _mod2pi(alpha - beta - t_rlr + rlr)],
+        [t_lrl, lrl, _mod2pi(_mod2pi(beta) - alpha - t_lrl + lrl)]])
+    return np.where(np.isnan(words).any(axis=1, keepdims=True), np.nan, words)
+
+
+def dubins_length(start: np.ndarray, start_heading: np.ndarray | float, end: np.ndarray,
+                  end_heading: np.ndarray | float, radius: float) -> np.ndarray:
+    """Length of the shortest curvature-bounded path between poses, elementwise over the
+    headings (the straight distance where no word exists, as in `dubins_path`)."""
+    delta = np.asarray(end, dtype=float) - np.asarray(start, dtype=float)
+    dist = float(np.hypot(*delta)) / radius
+    theta = math.atan2(delta[1], delta[0]) if dist > 0 else 0.0
+    words = _dubins_words(_mod2pi(np.asarray(start_heading, dtype=float) - theta),
+                          _mod2pi(np.asarray(end_heading, dtype=float) - theta),
+                          np.asarray(dist))
+    totals = words.sum(axis=1)
+    shortest = np.where(np.isnan(totals).all(axis=0), dist,
+                        np.nanmin(np.where(np.isnan(totals), np.inf, totals), axis=0))
+    return radius * shortest
 
 
 def dubins_path(start: np.ndarray, start_heading: float, end: np.ndarray, end_heading: float,
@@ -159,11 +172,13 @@ def dubins_path(start: np.ndarray, start_heading: float, end: np.ndarray, end_he
     delta = end - start
     dist = float(np.hypot(*delta)) / radius
     theta = math.atan2(delta[1], delta[0]) if dist > 0 else 0.0
-    alpha, beta = _mod2pi(start_heading - theta), _mod2pi(end_heading - theta)
-    candidates = _dubins_words(alpha, beta, dist)
-    if not candidates:  # numerically degenerate: fall back to a straight line
+    words = _dubins_words(np.asarray(_mod2pi(start_heading - theta)),
+                          np.asarray(_mod2pi(end_heading - theta)), np.asarray(dist))
+    totals = words.sum(axis=1)
+    if np.isnan(totals).all():  # numerically degenerate: fall back to a straight line
         return np.vstack([start, end])
-    word, lengths = min(candidates, key=lambda c: sum(c[1]))
+    choice = int(np.nanargmin(totals))
+    word, lengths = _WORDS[choice], words[choice].tolist()
     points = [start]
     position, heading = start.copy(), start_heading
     for move, length in zip(word, lengths, strict=True):
@@ -237,6 +252,11 @@ def tour_path(start: np.ndarray, turning_points: np.ndarray,
         if np.hypot(*delta) == 0:
             delta = point - before
         headings.append(math.atan2(delta[1], delta[0]) if np.hypot(*delta) > 0 else 0.0)
+    free = [i for i, (_, heading) in enumerate(poses) if heading is None]
+    departures = [start] + [e[0] for e in exits[:-1]]  # where leg i (into entries[i]) begins
+    headings = _shorter_headings(headings, free, departures,
+                                 [e[0] for e in entries], [arc is not None for arc in arcs],
+                                 [e[1] for e in exits], turn_radius)
     pieces = [start[None]]
     pose = (start, headings[0])
     for i, (entry, _) in enumerate(entries):
@@ -247,6 +267,47 @@ def tour_path(start: np.ndarray, turning_points: np.ndarray,
         else:
             pose = (entry, headings[i + 1])
     return _drop_repeats(np.vstack(pieces))
+
+
+# Free headings are chosen among this many directions (plus the chord's), in a few sweeps.
+_HEADING_CHOICES = 16
+_HEADING_SWEEPS = 2
+
+
+def _shorter_headings(headings: list[float], free: list[int], departures: list[np.ndarray],
+                      arrivals: list[np.ndarray], loitered: list[bool],
+                      exit_headings: list[float | None], radius: float) -> list[float]:
+    """Headings at the free poses that shorten the Dubins legs next to them.
+
+    The chord rule aims each turning point at its neighbours, which with a turn radius can
+    force a loop (a sharp turn at a small disk just after the start); coordinate descent over
+    a few directions per pose, keeping the chord's when nothing is shorter, removes such
+    loops. Pose 0 is the start, pose i + 1 the entry of leg i; a loitered pose leaves with its
+    loiter's heading, other poses with the heading they arrive with."""
+    headings = list(headings)
+    choices = 2 * math.pi * np.arange(_HEADING_CHOICES) / _HEADING_CHOICES
+
+    def leaving(i: int) -> float:  # the heading leg i starts with
+        return headings[i] if i == 0 or not loitered[i - 1] else exit_headings[i - 1]
+
+    def cost(i: int, trial: np.ndarray) -> np.ndarray:
+        """Length of the legs into and out of pose i, for each trial heading."""
+        total = np.zeros(len(trial))
+        if i > 0:
+            total += dubins_length(departures[i - 1], leaving(i - 1), arrivals[i - 1], trial,
+                                   radius)
+        if i < len(arrivals) and (i == 0 or not loitered[i - 1]):
+            total += dubins_length(departures[i], trial, arrivals[i], headings[i + 1], radius)
+        return total
+
+    for _ in range(_HEADING_SWEEPS):
+        for i in free:
+            trial = np.r_[headings[i], choices]  # the current heading first: kept on ties
+            lengths = cost(i, trial)
+            shortest = int(np.argmin(lengths))
+            if lengths[shortest] < lengths[0] * (1 - 1e-9):
+                headings[i] = float(trial[shortest])
+    return headings
 
 
 def _drop_repeats(points: np.ndarray) -> np.ndarray:

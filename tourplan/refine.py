@@ -149,17 +149,18 @@ def _dubins_words(alpha: np.ndarray, beta: np.ndarray, d: np.ndarray) -> np.ndar
 
 def dubins_length(start: np.ndarray, start_heading: np.ndarray | float, end: np.ndarray,
                   end_heading: np.ndarray | float, radius: float) -> np.ndarray:
-    """Length of the shortest curvature-bounded path between poses, elementwise over the
-    headings (the straight distance where no word exists, as in `dubins_path`)."""
+    """Length of the shortest curvature-bounded path between poses (the straight distance
+    where no word exists, as in `dubins_path`). Elementwise: points of shape (..., 2) and
+    headings broadcast against their leading shape (...)."""
     delta = np.asarray(end, dtype=float) - np.asarray(start, dtype=float)
-    dist = float(np.hypot(*delta)) / radius
-    theta = math.atan2(delta[1], delta[0]) if dist > 0 else 0.0
-    words = _dubins_words(_mod2pi(np.asarray(start_heading, dtype=float) - theta),
-                          _mod2pi(np.asarray(end_heading, dtype=float) - theta),
-                          np.asarray(dist))
-    totals = words.sum(axis=1)
+    dist = np.hypot(delta[..., 0], delta[..., 1]) / radius
+    theta = np.where(dist > 0, np.arctan2(delta[..., 1], delta[..., 0]), 0.0)
+    alpha = _mod2pi(np.asarray(start_heading, dtype=float) - theta)
+    beta = _mod2pi(np.asarray(end_heading, dtype=float) - theta)
+    alpha, beta, dist = np.broadcast_arrays(alpha, beta, dist)
+    totals = _dubins_words(alpha, beta, dist).sum(axis=1)
     shortest = np.where(np.isnan(totals).all(axis=0), dist,
-                        np.nanmin(np.where(np.isnan(totals), np.inf, totals), axis=0))
+                        np.where(np.isnan(totals), np.inf, totals).min(axis=0))
     return radius * shortest
 
 
@@ -281,33 +282,42 @@ def _shorter_headings(headings: list[float], free: list[int], departures: list[n
 
     The chord rule aims each turning point at its neighbours, which with a turn radius can
     force a loop (a sharp turn at a small disk just after the start); coordinate descent over
-    a few directions per pose, keeping the chord's when nothing is shorter, removes such
-    loops. Pose 0 is the start, pose i + 1 the entry of leg i; a loitered pose leaves with its
-    loiter's heading, other poses with the heading they arrive with."""
-    headings = list(headings)
+    a few directions per pose, keeping the current heading when nothing is shorter, removes
+    such loops. Pose 0 is the start, pose i + 1 the entry of leg i; a loitered pose leaves
+    with its loiter's heading, other poses with the heading they arrive with. A pose's legs
+    depend only on its neighbours' headings, so the even and the odd poses are each updated
+    all at once (one array evaluation per half sweep)."""
+    result = np.asarray(headings, dtype=float)
+    legs = len(arrivals)
+    start_points, end_points = np.asarray(departures), np.asarray(arrivals)
+    loitered_pose = np.r_[False, np.asarray(loitered, dtype=bool)]  # per pose
+    fixed_exit = np.r_[0.0, [h if h is not None else 0.0 for h in exit_headings]]
     choices = 2 * math.pi * np.arange(_HEADING_CHOICES) / _HEADING_CHOICES
-
-    def leaving(i: int) -> float:  # the heading leg i starts with
-        return headings[i] if i == 0 or not loitered[i - 1] else exit_headings[i - 1]
-
-    def cost(i: int, trial: np.ndarray) -> np.ndarray:
-        """Length of the legs into and out of pose i, for each trial heading."""
-        total = np.zeros(len(trial))
-        if i > 0:
-            total += dubins_length(departures[i - 1], leaving(i - 1), arrivals[i - 1], trial,
-                                   radius)
-        if i < len(arrivals) and (i == 0 or not loitered[i - 1]):
-            total += dubins_length(departures[i], trial, arrivals[i], headings[i + 1], radius)
-        return total
-
+    free_poses = np.asarray(free, dtype=int)
     for _ in range(_HEADING_SWEEPS):
-        for i in free:
-            trial = np.r_[headings[i], choices]  # the current heading first: kept on ties
-            lengths = cost(i, trial)
-            shortest = int(np.argmin(lengths))
-            if lengths[shortest] < lengths[0] * (1 - 1e-9):
-                headings[i] = float(trial[shortest])
-    return headings
+        for parity in (0, 1):
+            poses = free_poses[free_poses % 2 == parity]
+            if not len(poses):
+                continue
+            leaving = np.where(loitered_pose, fixed_exit, result)  # heading each leg starts with
+            # The current heading first, so that it is kept on ties.
+            trial = np.c_[result[poses], np.broadcast_to(choices, (len(poses), len(choices)))]
+            total = np.zeros_like(trial)
+            into = poses > 0  # the leg arriving at the pose
+            if into.any():
+                legs_in = poses[into] - 1
+                total[into] += dubins_length(start_points[legs_in, None], leaving[legs_in, None],
+                                             end_points[legs_in, None], trial[into], radius)
+            out = (poses < legs) & ~loitered_pose[poses]  # the leg leaving with that heading
+            if out.any():
+                legs_out = poses[out]
+                total[out] += dubins_length(start_points[legs_out, None], trial[out],
+                                            end_points[legs_out, None],
+                                            result[legs_out + 1, None], radius)
+            best = total.argmin(axis=1)
+            better = total[np.arange(len(poses)), best] < total[:, 0] * (1 - 1e-9)
+            result[poses[better]] = trial[better, best[better]]
+    return result.tolist()
 
 
 def _drop_repeats(points: np.ndarray) -> np.ndarray:

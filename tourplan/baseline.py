@@ -856,9 +856,9 @@ def _solve_start(problem: _Transcription, x0: np.ndarray, label: str, *,
         info["coarse"] = True
         solves.append(info)
         paths, plan = _verified(problem, x, info)
-        if not info["success"] or plan.mission_time > abandon_above:
-            return _Attempt(label, x, paths, plan, solves,  # do not spend more runs on it
-                            abandoned=plan.mission_time > abandon_above)
+        behind = plan.mission_time > abandon_above
+        if not info["success"] or behind:  # do not spend more runs on this start
+            return _Attempt(label, x, paths, plan, solves, abandoned=behind)
     best: _Attempt | None = None
     for round_ in range(_CORRECTIONS + 1):
         x, duals, info = problem.solve(x, factors, window=window and duals is None,

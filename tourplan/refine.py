@@ -147,18 +147,27 @@ def _dubins_words(alpha: np.ndarray, beta: np.ndarray, d: np.ndarray) -> np.ndar
     return np.where(np.isnan(words).any(axis=1, keepdims=True), np.nan, words)
 
 
-def dubins_length(start: np.ndarray, start_heading: np.ndarray | float, end: np.ndarray,
-                  end_heading: np.ndarray | float, radius: float) -> np.ndarray:
-    """Length of the shortest curvature-bounded path between poses (the straight distance
-    where no word exists, as in `dubins_path`). Elementwise: points of shape (..., 2) and
-    headings broadcast against their leading shape (...)."""
+def _words_between(start: np.ndarray, start_heading: np.ndarray | float, end: np.ndarray,
+                   end_heading: np.ndarray | float, radius: float
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The six Dubins words between poses, in units of the radius (see `_dubins_words`), and
+    the distance between the points in the same units. Elementwise: points of shape (..., 2)
+    and headings broadcast against their leading shape (...)."""
     delta = np.asarray(end, dtype=float) - np.asarray(start, dtype=float)
     dist = np.hypot(delta[..., 0], delta[..., 1]) / radius
     theta = np.where(dist > 0, np.arctan2(delta[..., 1], delta[..., 0]), 0.0)
     alpha = _mod2pi(np.asarray(start_heading, dtype=float) - theta)
     beta = _mod2pi(np.asarray(end_heading, dtype=float) - theta)
     alpha, beta, dist = np.broadcast_arrays(alpha, beta, dist)
-    totals = _dubins_words(alpha, beta, dist).sum(axis=1)
+    return _dubins_words(alpha, beta, dist), dist
+
+
+def dubins_length(start: np.ndarray, start_heading: np.ndarray | float, end: np.ndarray,
+                  end_heading: np.ndarray | float, radius: float) -> np.ndarray:
+    """Length of the shortest curvature-bounded path between poses (the straight distance
+    where no word exists, as in `dubins_path`), elementwise as `_words_between`."""
+    words, dist = _words_between(start, start_heading, end, end_heading, radius)
+    totals = words.sum(axis=1)
     shortest = np.where(np.isnan(totals).all(axis=0), dist,
                         np.where(np.isnan(totals), np.inf, totals).min(axis=0))
     return radius * shortest
@@ -170,11 +179,7 @@ def dubins_path(start: np.ndarray, start_heading: float, end: np.ndarray, end_he
     parts by their ends, arcs by chords within 1e-3 x radius. Includes both end points."""
     start = np.asarray(start, dtype=float)
     end = np.asarray(end, dtype=float)
-    delta = end - start
-    dist = float(np.hypot(*delta)) / radius
-    theta = math.atan2(delta[1], delta[0]) if dist > 0 else 0.0
-    words = _dubins_words(np.asarray(_mod2pi(start_heading - theta)),
-                          np.asarray(_mod2pi(end_heading - theta)), np.asarray(dist))
+    words, _ = _words_between(start, start_heading, end, end_heading, radius)
     totals = words.sum(axis=1)
     if np.isnan(totals).all():  # numerically degenerate: fall back to a straight line
         return np.vstack([start, end])

@@ -58,12 +58,12 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
 from .errors import InfeasibleError, InputError
 from .geometry import visibility_disks
-from .mission import Mission, Sensor
+from .mission import Mission
+from .nlp import arc_information, ca, sinc, straight_information
 from .routing import EXACT_MAX_VISITS, RoutingProblem, exact_routes
 from .sensing import approach_radius, pass_radius
 from .tours import Plan, Tour, make_plan
@@ -110,8 +110,6 @@ _TRUST_BOX = 0.1
 _HEADING_WINDOW = 0.5 * math.pi
 # Gauss-Legendre points per interval for the quadrature of the rate along an arc.
 _GAUSS_POINTS = 6
-# ... and per side of the closest point for the shannon rate along a straight leg.
-_GRADED_POINTS = 8
 # Weight of the mean vehicle time next to t_f in the objective: vehicles that are not the last
 # to finish stop early. With a tiny weight (1e-3), such a vehicle's path hardly changes the
 # objective, and IPOPT's steps in it blew up on two-vehicle missions (3 of the first 4
@@ -347,13 +345,6 @@ def _place_nodes(points: np.ndarray, nodes: int, *, corners: bool
 # The transcription
 
 
-def _sinc(x: ca.SX) -> ca.SX:
-    """sin(x)/x, smooth through 0 (both branches are finite everywhere)."""
-    small = ca.fabs(x) < 1e-4
-    safe = ca.if_else(small, 1.0, x)
-    return ca.if_else(small, 1.0 - x * x / 6.0, ca.sin(safe) / safe)
-
-
 @dataclass
 class _Layout:
     """Where each vehicle's variables sit in the decision vector."""
@@ -382,8 +373,6 @@ class _Transcription:
         k = mission.visibility / scale.length
         gauss_x, gauss_w = np.polynomial.legendre.leggauss(_GAUSS_POINTS)
         tau, weights = 0.5 * (gauss_x + 1.0), 0.5 * gauss_w
-        graded_x, graded_w = np.polynomial.legendre.leggauss(_GRADED_POINTS)
-        self._graded_points, self._graded_weights = 0.5 * (graded_x + 1.0), 0.5 * graded_w
 
         variables, lower, upper = [], [], []
         constraints, c_lower, c_upper = [], [], []
@@ -541,73 +530,18 @@ class _Transcription:
         leg = speed * step
         if turning:
             turn = omega * step
-            chord = leg * _sinc(turn / 2)
+            chord = leg * sinc(turn / 2)
             following = ca.vertcat(x0 + chord * ca.cos(psi + turn / 2),
                                    y0 + chord * ca.sin(psi + turn / 2), psi + turn)
-            gathered = self._arc_integral(x0, y0, psi, turn, leg, targets, k, eps2, tau,
-                                          weights)
+            gathered = arc_information(self.mission.sensor, x0, y0, psi, turn, leg, targets,
+                                       k, eps2, tau, weights)
         else:
             dx, dy = leg * ca.cos(psi), leg * ca.sin(psi)
             following = ca.vertcat(x0 + dx, y0 + dy, psi)
-            gathered = self._straight_integral(x0, y0, dx, dy, leg, targets, k, eps2)
+            gathered = straight_information(self.mission.sensor, x0, y0, dx, dy, leg, targets, k,
+                                             eps2)
         return ca.Function("interval", [x0, y0, psi, omega, step, eps2],
                            [following, gathered])
-
-    def _rate(self, px: ca.SX, py: ca.SX, targets: np.ndarray, k: np.ndarray,
-              eps2: ca.SX) -> ca.SX:
-        """The regularised rate at a point, about every target."""
-        r2 = (px - ca.DM(targets[:, 0])) ** 2 + (py - ca.DM(targets[:, 1])) ** 2 + eps2
-        value = ca.DM(k**4) / (r2 * r2)
-        return ca.log1p(value) if self.mission.sensor is Sensor.SHANNON else value
-
-    def _straight_integral(self, x0: ca.SX, y0: ca.SX, dx: ca.SX, dy: ca.SX, leg: ca.SX,
-                           targets: np.ndarray, k: np.ndarray, eps2: ca.SX) -> ca.SX:
-        """Integral of the regularised rate along the leg from (x0, y0) by (dx, dy), |d| = leg.
-
-        In s, the distance along the leg from the point closest to the target, the rate is a
-        function of D^2 + s^2 (D^2 = d^2 + eps^2). low-snr: the closed form of k^4 / (D^2 +
-        s^2)^2. shannon: Gauss-Legendre in phi, s = c tan(phi) with c^2 = D^2 + k^2, on each
-        side of s = 0 with the points graded towards it (phi = t^2 on [0, phi_end]): the
-        rate's support, of width ~ max(D, k), then gets the points whatever the leg's length
-        (legs much longer than a poorly visible target's pass radius), and the logarithmic
-        peak at s = 0 is resolved; 8 points a side are within 1e-3 of the exact integral.
-        """
-        ux, uy = dx / leg, dy / leg
-        rx, ry = x0 - ca.DM(targets[:, 0]), y0 - ca.DM(targets[:, 1])
-        s0 = rx * ux + ry * uy
-        s1 = s0 + leg
-        dd = (rx * uy - ry * ux) ** 2 + eps2
-        if self.mission.sensor is Sensor.LOW_SNR:
-            d = ca.sqrt(dd)
-
-            def antiderivative(s: ca.SX) -> ca.SX:
-                return s / (2 * dd * (dd + s * s)) + ca.atan(s / d) / (2 * dd * d)
-
-            return ca.DM(k**4) * (antiderivative(s1) - antiderivative(s0))
-        c = ca.sqrt(dd + ca.DM(k**2))
-        phi0, phi1 = ca.atan(s0 / c), ca.atan(s1 / c)
-        closest = ca.fmin(ca.fmax(0.0, phi0), phi1)
-        total = 0
-        for end, sign in ((phi1, 1.0), (phi0, -1.0)):
-            span = end - closest
-            for t, w in zip(self._graded_points, self._graded_weights, strict=True):
-                tangent = ca.tan(closest + span * t * t)
-                r2 = dd + c * c * tangent * tangent
-                total = total + sign * w * 2 * t * span * c * (1 + tangent * tangent) * ca.log1p(
-                    ca.DM(k**4) / (r2 * r2))
-        return total
-
-    def _arc_integral(self, x0: ca.SX, y0: ca.SX, heading: ca.SX, turn: ca.SX, leg: ca.SX,
-                      targets: np.ndarray, k: np.ndarray, eps2: ca.SX, tau: np.ndarray,
-                      weights: np.ndarray) -> ca.SX:
-        """Integral of the regularised rate along an arc, by Gauss-Legendre quadrature."""
-        total = 0
-        for t, w in zip(tau, weights, strict=True):
-            chord = leg * t * _sinc(turn * t / 2)
-            px = x0 + chord * ca.cos(heading + turn * t / 2)
-            py = y0 + chord * ca.sin(heading + turn * t / 2)
-            total = total + w * self._rate(px, py, targets, k, eps2)
-        return leg * total
 
     # -- guesses and solutions -----------------------------------------------------------------
 

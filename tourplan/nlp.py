@@ -1,0 +1,90 @@
+"""CasADi: the information a vehicle collects, as symbolic expressions with exact derivatives.
+
+This is the only module that imports CasADi. The optimal-control baseline and the planner's
+polish both build their nonlinear programs from these yields, so that the two optimise the
+same regularised model: the rate's r -> 0 singularity is smoothed by evaluating it at
+sqrt(r^2 + eps^2) (eps2 holds eps^2 per target).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .mission import Sensor
+
+__all__ = ["ca", "sinc", "rate", "straight_information", "arc_information"]
+
+# Gauss-Legendre points per side of the closest point for the shannon rate along a straight
+# leg (graded towards it; 8 a side are within 1e-3 of the exact integral).
+GRADED_POINTS = 8
+_GRADED_X, _GRADED_W = np.polynomial.legendre.leggauss(GRADED_POINTS)
+_GRADED_POINTS, _GRADED_WEIGHTS = 0.5 * (_GRADED_X + 1.0), 0.5 * _GRADED_W
+
+
+def sinc(x: ca.SX) -> ca.SX:
+    """sin(x)/x, smooth through 0 (both branches are finite everywhere)."""
+    small = ca.fabs(x) < 1e-4
+    safe = ca.if_else(small, 1.0, x)
+    return ca.if_else(small, 1.0 - x * x / 6.0, ca.sin(safe) / safe)
+
+
+def rate(sensor: Sensor, px: ca.SX, py: ca.SX, targets: np.ndarray, k: np.ndarray,
+         eps2: ca.SX) -> ca.SX:
+    """The regularised rate (per unit bandwidth) at a point, about every target."""
+    r2 = (px - ca.DM(targets[:, 0])) ** 2 + (py - ca.DM(targets[:, 1])) ** 2 + eps2
+    value = ca.DM(k**4) / (r2 * r2)
+    return ca.log1p(value) if sensor is Sensor.SHANNON else value
+
+
+def straight_information(sensor: Sensor, x0: ca.SX, y0: ca.SX, dx: ca.SX, dy: ca.SX,
+                         leg: ca.SX, targets: np.ndarray, k: np.ndarray, eps2: ca.SX) -> ca.SX:
+    """Integral of the regularised rate (per unit bandwidth, in metres flown) along the leg
+    from (x0, y0) by (dx, dy), |(dx, dy)| = leg > 0, about every target.
+
+    In s, the distance along the leg from the point closest to the target, the rate is a
+    function of D^2 + s^2 (D^2 = d^2 + eps^2). low-snr: the closed form of k^4 / (D^2 +
+    s^2)^2. shannon: Gauss-Legendre in phi, s = c tan(phi) with c^2 = D^2 + k^2, on each
+    side of s = 0 with the points graded towards it (phi = t^2 on [0, phi_end]): the
+    rate's support, of width ~ max(D, k), then gets the points whatever the leg's length
+    (legs much longer than a poorly visible target's pass radius), and the logarithmic
+    peak at s = 0 is resolved; 8 points a side are within 1e-3 of the exact integral.
+    """
+    ux, uy = dx / leg, dy / leg
+    rx, ry = x0 - ca.DM(targets[:, 0]), y0 - ca.DM(targets[:, 1])
+    s0 = rx * ux + ry * uy
+    s1 = s0 + leg
+    dd = (rx * uy - ry * ux) ** 2 + eps2
+    if sensor is Sensor.LOW_SNR:
+        d = ca.sqrt(dd)
+
+        def antiderivative(s: ca.SX) -> ca.SX:
+            return s / (2 * dd * (dd + s * s)) + ca.atan(s / d) / (2 * dd * d)
+
+        return ca.DM(k**4) * (antiderivative(s1) - antiderivative(s0))
+    c = ca.sqrt(dd + ca.DM(k**2))
+    phi0, phi1 = ca.atan(s0 / c), ca.atan(s1 / c)
+    closest = ca.fmin(ca.fmax(0.0, phi0), phi1)
+    total = 0
+    for end, sign in ((phi1, 1.0), (phi0, -1.0)):
+        span = end - closest
+        for t, w in zip(_GRADED_POINTS, _GRADED_WEIGHTS, strict=True):
+            tangent = ca.tan(closest + span * t * t)
+            r2 = dd + c * c * tangent * tangent
+            total = total + sign * w * 2 * t * span * c * (1 + tangent * tangent) * ca.log1p(
+                ca.DM(k**4) / (r2 * r2))
+    return total
+
+
+def arc_information(sensor: Sensor, x0: ca.SX, y0: ca.SX, heading: ca.SX, turn: ca.SX,
+                    leg: ca.SX, targets: np.ndarray, k: np.ndarray, eps2: ca.SX,
+                    tau: np.ndarray, weights: np.ndarray) -> ca.SX:
+    """Integral of the regularised rate along an arc of length `leg` turning by `turn` from
+    `heading`, by Gauss-Legendre quadrature (nodes tau, weights on [0, 1])."""
+    total = 0
+    for t, w in zip(tau, weights, strict=True):
+        chord = leg * t * sinc(turn * t / 2)
+        px = x0 + chord * ca.cos(heading + turn * t / 2)
+        py = y0 + chord * ca.sin(heading + turn * t / 2)
+        total = total + w * rate(sensor, px, py, targets, k, eps2)
+    return leg * total

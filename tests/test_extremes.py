@@ -15,10 +15,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_properties import check_plan
 
 from tourplan import Mission, Sensor, Target, Vehicle
 from tourplan.planner import plan
+
+from .support import check_plan
 
 SOAK = bool(os.environ.get("TOURPLAN_SOAK"))
 SENSORS = [Sensor.LOW_SNR, Sensor.SHANNON]
@@ -109,7 +110,7 @@ def test_a_loiter_of_a_million_laps_holds_the_time_limit_or_fails_clearly(tmp_pa
 def test_degenerate_missions_through_the_cli(tmp_path, capsys, name):
     """`tourplan plan` on a degenerate mission: exit 0 with the spec's files, or exit 3 with
     one stderr line and nothing written."""
-    from tourplan.cli import main
+    from tourplan.app.cli import main
 
     targets, vehicles = EXTREMES[name]
     _write_mission(tmp_path, targets, vehicles)

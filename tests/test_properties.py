@@ -16,7 +16,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -24,7 +23,8 @@ from tourplan import Mission, Sensor, Target, Vehicle
 from tourplan.errors import InfeasibleError
 from tourplan.outputs import waypoints_csv
 from tourplan.planner import plan
-from tourplan.verify import verify
+
+from .support import check_plan
 
 SOAK = bool(os.environ.get("TOURPLAN_SOAK"))
 EXAMPLES = 3000 if SOAK else 100
@@ -58,30 +58,6 @@ def missions(draw: st.DrawFn) -> Mission:
     return Mission(targets, tuple(vehicles), sensor)
 
 
-def check_plan(mission: Mission, result) -> None:
-    """The plan's promises, re-derived from its points by the integrator."""
-    paths = {tour.vehicle_id: np.asarray(tour.points) for tour in result.tours}
-    assert set(paths) <= set(mission.vehicle_index)
-    scale = mission.scale
-    for vehicle in mission.vehicles:
-        points = paths.get(vehicle.id)
-        if points is None:  # an unused vehicle stays where it is: it must not need an end
-            assert vehicle.end is None or np.hypot(vehicle.x - vehicle.end[0],
-                                                   vehicle.y - vehicle.end[1]) == 0
-            continue
-        assert np.all(np.isfinite(points))
-        assert tuple(points[0]) == vehicle.start
-        if vehicle.end is not None:
-            assert np.hypot(*(points[-1] - np.asarray(vehicle.end))) <= 1e-9 * scale
-    again = verify(mission, paths)
-    assert again.ok, again.end_errors
-    assert list(again.target_ids) == [t.id for t in mission.targets]  # nothing dropped
-    assert np.all(again.collected >= again.required * (1 - 1e-6))
-    assert result.verification.ok and result.mission_time == pytest.approx(again.mission_time)
-    served = [tid for tour in result.tours for tid in tour.target_ids]
-    assert set(served) <= set(mission.target_index)
-
-
 @PROPERTY
 @given(mission=missions())
 def test_every_emitted_plan_verifies(mission):
@@ -112,24 +88,31 @@ def test_same_inputs_seed_and_iterations_give_identical_plans():
     check_plan(mission, first)
 
 
-def _plan_in_a_new_process(folder: Path, out: str) -> dict[str, bytes]:
+def _plan_in_a_new_process(folder: Path, out: str, *, time_limit: str = "60",
+                           picture: bool = False) -> dict[str, bytes]:
     command = [sys.executable, "-m", "tourplan", "plan", str(folder / "targets.csv"),
                "--vehicles", str(folder / "vehicles.csv"), "--out", str(folder / out),
-               "--iterations", "3", "--seed", "11", "--time-limit", "60", "--no-picture", "-q"]
+               "--iterations", "3", "--seed", "11", "--time-limit", time_limit, "-q"]
+    if not picture:
+        command.append("--no-picture")
     done = subprocess.run(command, capture_output=True, text=True, timeout=300,
                           env={**os.environ, "PYTHONHASHSEED": "random"})
     assert done.returncode == 0, done.stderr
     return {p.name: p.read_bytes() for p in sorted((folder / out).iterdir())}
 
 
+def _write_determinism_mission(folder: Path) -> None:
+    mission = _determinism_mission()
+    (folder / "targets.csv").write_text("id,x,y,k,info\n" + "".join(
+        f"{t.id},{t.x!r},{t.y!r},{t.k!r},{t.info!r}\n" for t in mission.targets))
+    (folder / "vehicles.csv").write_text(
+        "id,x,y,speed,bandwidth,turn_radius,end_x,end_y\na,0,0,2,1,,,\nb,100,0,1.5,1,3,100,100\n")
+
+
 def test_the_cli_is_deterministic_across_processes(tmp_path):
     """Two processes (different hash seeds), same files, seed and --iterations: the same
     waypoints.csv and plan.geojson bytes, and plan.json equal up to the solver's wall time."""
-    mission = _determinism_mission()
-    (tmp_path / "targets.csv").write_text("id,x,y,k,info\n" + "".join(
-        f"{t.id},{t.x!r},{t.y!r},{t.k!r},{t.info!r}\n" for t in mission.targets))
-    (tmp_path / "vehicles.csv").write_text(
-        "id,x,y,speed,bandwidth,turn_radius,end_x,end_y\na,0,0,2,1,,,\nb,100,0,1.5,1,3,100,100\n")
+    _write_determinism_mission(tmp_path)
     first = _plan_in_a_new_process(tmp_path, "one")
     second = _plan_in_a_new_process(tmp_path, "two")
     assert first["waypoints.csv"] == second["waypoints.csv"]
@@ -146,3 +129,21 @@ def _without_wall_times(value: object) -> object:
     if isinstance(value, list):
         return [_without_wall_times(item) for item in value]
     return value
+
+
+def test_an_iteration_budget_gives_the_same_files_under_cpu_load(tmp_path):
+    """--iterations replaces the clock: idle with a long time limit, and with a busy loop on
+    every core and a time limit of 0.2 s, the same waypoints.csv, plan.geojson and plan.png
+    bytes come out."""
+    _write_determinism_mission(tmp_path)
+    idle = _plan_in_a_new_process(tmp_path, "idle", picture=True)
+    spin = "while True: pass"
+    busy = [subprocess.Popen([sys.executable, "-c", spin]) for _ in range(os.cpu_count() or 2)]
+    try:
+        loaded = _plan_in_a_new_process(tmp_path, "loaded", time_limit="0.2", picture=True)
+    finally:
+        for process in busy:
+            process.kill()
+            process.wait()
+    for name in ("waypoints.csv", "plan.geojson", "plan.png"):
+        assert idle[name] == loaded[name], name

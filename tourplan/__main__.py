@@ -1,7 +1,5 @@
-"""`python -m tourplan` is the same as `tourplan`."""
+"""`python -m tourplan` is the `tourplan` command."""
 
-import sys
+from .app.launch import run
 
-from .cli import main
-
-sys.exit(main())
+run()

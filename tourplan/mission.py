@@ -24,6 +24,11 @@ class Sensor(StrEnum):
     SHANNON = "shannon"  # Idot = w ln(1 + k^4 / r^4), in nats
 
 
+# w / V outside this range makes the information rates (w k^4 / r^4 and what they integrate
+# to) overflow or vanish in float64 for ordinary k and distances: almost always a unit mistake.
+GAIN_RANGE = (1e-100, 1e100)
+
+
 def _finite(value: float, name: str) -> float:
     value = float(value)
     if not math.isfinite(value):
@@ -128,6 +133,12 @@ class Vehicle:
         if self.end is not None:
             end_x, end_y = self.end
             object.__setattr__(self, "end", (_finite(end_x, "end_x"), _finite(end_y, "end_y")))
+        gain = self.bandwidth / self.speed
+        if not GAIN_RANGE[0] <= gain <= GAIN_RANGE[1]:
+            raise InputError(
+                f"bandwidth / speed = {gain:.3g} is outside {GAIN_RANGE[0]:g} to "
+                f"{GAIN_RANGE[1]:g}: the information rates would leave float64's range "
+                "(check the units)", column="bandwidth")
 
     @property
     def start(self) -> tuple[float, float]:

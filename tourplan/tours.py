@@ -2,14 +2,25 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from .mission import Mission
 from .verify import Verification, verify
 
-__all__ = ["Tour", "Plan", "make_plan"]
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+__all__ = ["Tour", "Plan", "SolverReport", "make_plan"]
+
+
+class SolverReport(Protocol):
+    """What produced a plan (the planner's or the baseline's statistics): plan.json's
+    `solver` object is its `to_dict()`."""
+
+    def to_dict(self) -> dict: ...
 
 
 @dataclass(frozen=True)
@@ -35,7 +46,8 @@ class Plan:
 
     `verification` always comes from `tourplan.verify.verify` on exactly these points;
     `mission_time` is the verified t_f. `clusters` gives each target's cluster number (targets
-    whose visibility disks connect share one), `disk_radii` the visibility disk radii used.
+    whose visibility disks connect share one), `disk_radii` the visibility disk radii used,
+    `solver` the typed report of whatever produced the plan.
     """
 
     mission: Mission
@@ -43,7 +55,7 @@ class Plan:
     verification: Verification
     clusters: tuple[int, ...] = ()
     disk_radii: np.ndarray | None = None
-    solver: dict = field(default_factory=dict)
+    solver: SolverReport | None = None
 
     @property
     def mission_time(self) -> float:
@@ -56,6 +68,35 @@ class Plan:
     @property
     def paths(self) -> dict[str, np.ndarray]:
         return {tour.vehicle_id: tour.points for tour in self.tours}
+
+    def plot(self, ax: Axes | None = None, **options: Any) -> Axes:
+        """Draw the plan (`tourplan.plotting.plot_plan`): on `ax`, or the current figure."""
+        from .plotting import plot_plan
+
+        return plot_plan(self, ax, **options)
+
+    def __repr__(self) -> str:
+        satisfied = int(self.verification.satisfied.sum())
+        return (f"<Plan {self.mission.name!r}: t_f = {self.mission_time:.6g} s, "
+                f"{len(self.tours)} vehicles, {satisfied}/{len(self.mission.targets)} "
+                f"targets satisfied>")
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: t_f and a row per vehicle."""
+        from html import escape
+
+        result = self.verification
+        served = {tour.vehicle_id: tour.target_ids for tour in self.tours}
+        rows = "".join(
+            f"<tr><td>{escape(vid)}</td><td>{length:.6g}</td><td>{t:.6g}</td>"
+            f"<td>{escape(', '.join(served.get(vid, ())))}</td></tr>"
+            for vid, length, t in zip(result.vehicle_ids, result.path_lengths,
+                                      result.path_times, strict=True))
+        satisfied = int(result.satisfied.sum())
+        return (f"<p><b>{escape(self.mission.name)}</b>: t<sub>f</sub> = "
+                f"{self.mission_time:.6g} s, {satisfied}/{len(result.target_ids)} targets "
+                f"satisfied ({self.mission.sensor})</p><table><tr><th>vehicle</th>"
+                f"<th>length m</th><th>time s</th><th>targets in order</th></tr>{rows}</table>")
 
 
 def make_plan(mission: Mission, tours: list[Tour] | tuple[Tour, ...], **extra: object) -> Plan:

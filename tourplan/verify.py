@@ -14,6 +14,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .errors import InputError
+from .geometry.polyline import path_length, segment_lengths
 from .mission import Mission, Sensor
 from .sensing import polyline_low_snr, rate, segment_integrals
 
@@ -31,12 +32,6 @@ __all__ = [
 SATISFACTION_TOLERANCE = 1e-6
 # Segment-target pairs evaluated at once: bounds memory at a few hundred MB.
 _PAIRS_PER_CHUNK = 1_000_000
-
-
-def path_length(points: np.ndarray) -> float:
-    """Length of a polyline given as (m, 2) points."""
-    points = np.asarray(points, dtype=float).reshape(-1, 2)
-    return float(np.hypot(*np.diff(points, axis=0).T).sum()) if len(points) > 1 else 0.0
 
 
 def collected_information(sensor: Sensor | str, points: np.ndarray, gain: float,
@@ -96,8 +91,12 @@ class Verification:
         return float(self.ratios.min() - 1.0)
 
     def to_dict(self) -> dict:
+        """The spec's verify --json object, with `ok` and every end-point error, so that a
+        script can tell why a run was not ok."""
         return {
             "mission_time": self.mission_time,
+            "ok": self.ok,
+            "end_errors": list(self.end_errors),
             "targets": [
                 {"id": tid, "required": float(req), "collected": float(col),
                  "satisfied": bool(sat)}
@@ -161,7 +160,7 @@ def riccati_variance(sensor: Sensor | str, points: np.ndarray, speed: float, ban
     vertices and P there, integrated with scipy (DOP853, segment by segment).
     """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
-    seg = np.hypot(*np.diff(points, axis=0).T)
+    seg = segment_lengths(points)
     times = np.concatenate([[0.0], np.cumsum(seg) / speed])
     target_xy = np.asarray(target, dtype=float)
     variances = [float(p0)]

@@ -13,12 +13,10 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from . import __version__
-from .errors import InfeasibleError, InputError, SolverError, TourplanError
-from .mission import Sensor
-from .readers import read_mission, read_waypoints
-from .report import plan_summary, verification_table
-from .verify import verify
+from .. import __version__
+from ..errors import InfeasibleError, InputError, SolverError, TourplanError
+from ..mission import Sensor
+from .summary import plan_summary, verification_table
 
 __all__ = ["main", "EXIT_OK", "EXIT_INPUT", "EXIT_INFEASIBLE", "EXIT_UNSATISFIED"]
 
@@ -26,6 +24,12 @@ EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_INFEASIBLE, EXIT_UNSATISFIED = 0, 1, 2,
 EXIT_INTERRUPTED = 130
 
 Command = Callable[[argparse.Namespace], int]
+
+_EXIT_CODES = ("exit codes: 0 success; 2 bad input (one line naming file, line and column); "
+               "3 infeasible as asked (which target or vehicle, and why); 4 unsatisfied targets "
+               "(verify) or an unverified baseline (files written, marked); 130 interrupted "
+               "(nothing half-written); 1 internal error (TOURPLAN_DEBUG=1 for the traceback). "
+               "Units: metres, seconds, radians; information in nats.")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -43,6 +47,9 @@ def _mission_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _verify_command(args: argparse.Namespace) -> int:
+    from ..readers import read_mission, read_waypoints
+    from ..verify import verify
+
     mission = read_mission(args.targets, args.vehicles, args.sensor)
     paths = read_waypoints(args.waypoints, mission)
     result = verify(mission, paths)
@@ -55,6 +62,21 @@ def _verify_command(args: argparse.Namespace) -> int:
     return EXIT_OK if result.ok else EXIT_UNSATISFIED
 
 
+def _check_output_folder(out: str) -> None:
+    """Refuse, before any work, an output folder that could not be written at the end: an
+    empty name, an existing file, or a place where nothing may be created."""
+    if not out.strip():
+        raise InputError("--out must name a folder (it is empty)")
+    path = os.path.abspath(out)
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise InputError(f"--out {out!r} is an existing file, not a folder")
+    existing = path
+    while not os.path.exists(existing):
+        existing = os.path.dirname(existing)
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError(f"--out {out!r}: {existing!r} is not writable")
+
+
 def _positive_float(text: str) -> float:
     value = float(text)
     if not value > 0:
@@ -63,18 +85,25 @@ def _positive_float(text: str) -> float:
 
 
 def _plan_command(args: argparse.Namespace) -> int:
-    from .outputs import write_plan
-    from .planner import plan, plan_with_confidence
+    from contextlib import nullcontext
 
+    from ..outputs import write_plan
+    from ..planner import PlannerParams, plan, plan_with_confidence
+    from ..readers import read_mission
+    from .progress import PlanProgress
+
+    _check_output_folder(args.out)
     mission = read_mission(args.targets, args.vehicles, args.sensor)
-    options = dict(time_limit=args.time_limit, iterations=args.iterations, seed=args.seed,
-                   loiter_radius=args.loiter_radius, progress=not args.quiet,
-                   keep_best_on_interrupt=args.keep_best)
-    if args.confidence is None:
-        result = plan(mission, **options)
-    else:
-        result = plan_with_confidence(mission, args.confidence, **options)
-    if result.solver.get("interrupted"):
+    params = PlannerParams(time_limit=args.time_limit, iterations=args.iterations,
+                           seed=args.seed, loiter_radius=args.loiter_radius,
+                           keep_best_on_interrupt=args.keep_best)
+    progress = None if args.quiet else PlanProgress()
+    with progress or nullcontext():
+        if args.confidence is None:
+            result = plan(mission, params, callbacks=progress)
+        else:
+            result = plan_with_confidence(mission, args.confidence, params, callbacks=progress)
+    if result.solver.interrupted:
         print("tourplan: interrupted; writing the best verified plan found so far",
               file=sys.stderr)
     if not result.ok:  # the planner only returns verified plans; never write one that is not
@@ -84,15 +113,17 @@ def _plan_command(args: argparse.Namespace) -> int:
         print(plan_summary(result))
         print(f"wrote {args.out}/waypoints.csv, plan.json, plan.geojson"
               + ("" if args.no_picture else ", plan.png"))
-    return EXIT_INTERRUPTED if result.solver.get("interrupted") else EXIT_OK
+    return EXIT_INTERRUPTED if result.solver.interrupted else EXIT_OK
 
 
 def _simulate_command(args: argparse.Namespace) -> int:
     from rich.progress import Progress
 
-    from .report import table
-    from .simulate import simulate, simulation_json, write_simulation
+    from ..readers import read_mission
+    from ..simulate import simulate, simulation_json, write_simulation
+    from .summary import table
 
+    _check_output_folder(args.out)
     mission = read_mission(args.targets, args.vehicles, args.sensor)
     options = dict(runs=args.runs, seed=args.seed, time_limit=args.time_limit,
                    iterations=args.iterations, dt=args.dt, closed_loop=not args.open_loop,
@@ -132,9 +163,10 @@ def _confidence(text: str) -> float:
 def _batch_command(args: argparse.Namespace) -> int:
     from rich.progress import Progress
 
-    from .batch import read_manifest, run
-    from .report import table
+    from ..batch import read_manifest, run
+    from .summary import table
 
+    _check_output_folder(args.out)
     items = read_manifest(args.manifest)
     options = dict(out=args.out, scheduler=args.scheduler, workers=args.workers,
                    time_limit=args.time_limit, pictures=not args.no_picture)
@@ -169,10 +201,12 @@ def _baseline_settings(args: argparse.Namespace) -> dict:
 
 
 def _baseline_command(args: argparse.Namespace) -> int:
-    from .baseline import solve_baseline, warm_start_plan
-    from .outputs import write_plan
-    from .report import table
+    from ..baseline import solve_baseline, warm_start_plan
+    from ..outputs import write_plan
+    from ..readers import read_mission
+    from .summary import table
 
+    _check_output_folder(args.out)
     mission = read_mission(args.targets, args.vehicles, args.sensor)
     initial = None if args.cold else warm_start_plan(
         mission, time_limit=args.time_limit, iterations=args.iterations, seed=args.seed)
@@ -201,10 +235,13 @@ def _baseline_command(args: argparse.Namespace) -> int:
 
 
 def _compare_command(args: argparse.Namespace) -> int:
-    from .baseline import compare, save_comparison_picture
-    from .outputs import atomic_directory
-    from .report import table
+    from ..baseline import compare, save_comparison_picture
+    from ..outputs import atomic_directory
+    from ..readers import read_mission
+    from .summary import table
 
+    if args.out:
+        _check_output_folder(args.out)
     mission = read_mission(args.targets, args.vehicles, args.sensor)
     result = compare(mission, time_limit=args.time_limit, iterations=args.iterations,
                      **_baseline_settings(args))
@@ -273,7 +310,8 @@ def build_parser() -> argparse.ArgumentParser:
     _mission_arguments(plan_parser)
     plan_parser.add_argument("--out", required=True, help="output folder")
     plan_parser.add_argument("--time-limit", type=_positive_float, default=10.0,
-                             help="routing search time in seconds (default 10)")
+                             help="seconds for the whole run: routing, refinement and "
+                             "verify-and-repair (default 10)")
     plan_parser.add_argument("--iterations", type=int, default=None,
                              help="a fixed search budget instead of the clock: the same "
                              "inputs and seed then give byte-identical outputs")
@@ -358,6 +396,9 @@ def build_parser() -> argparse.ArgumentParser:
                                 help="folder for comparison.json and comparison.png")
     compare_parser.set_defaults(run=_compare_command)
     # --- end baseline and compare ---
+    parser.epilog = _EXIT_CODES
+    for command in commands.choices.values():
+        command.epilog = _EXIT_CODES
     return parser
 
 

@@ -5,10 +5,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from .verify import Verification
-
 if TYPE_CHECKING:
-    from .tours import Plan
+    from ..tours import Plan
+    from ..verify import Verification
 
 __all__ = ["table", "verification_table", "plan_summary"]
 

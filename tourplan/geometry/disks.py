@@ -20,13 +20,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from .mission import Mission
-from .sensing import pass_radius
+from ..mission import Mission
+from ..sensing import pass_radius
 
 __all__ = ["POORLY_VISIBLE_RATIO", "Disks", "visibility_disks", "disk_polygons"]
 
@@ -103,6 +102,8 @@ def _overlap_components(centres: np.ndarray, radii: np.ndarray,
 def disk_polygons(centres: np.ndarray, radii: np.ndarray,
                   quad_segs: int = 16) -> list[list[list[float]] | None]:
     """Each disk's exterior ring as [[x, y], ...] (GeoJSON order), None for a zero radius."""
+    import shapely  # only the GIS output needs polygons: keep it off the planner's import path
+
     rings: list[list[list[float]] | None] = []
     for centre, radius in zip(np.asarray(centres), np.asarray(radii), strict=True):
         if radius > 0:

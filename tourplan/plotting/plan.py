@@ -1,20 +1,17 @@
-"""Pictures of plans (matplotlib is imported here only, and only when a picture is made)."""
+"""The picture of a plan: targets, visibility disks, clusters and paths, with a legend."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+from matplotlib import colormaps
+from matplotlib.axes import Axes
+from matplotlib.collections import PatchCollection
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Patch
 
-matplotlib.use("Agg")  # files, never a window: works on machines without a display
-
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.collections import PatchCollection  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Circle, Patch  # noqa: E402
-
-from .tours import Plan  # noqa: E402
+from ..tours import Plan
 
 __all__ = ["plot_plan", "save_plan_picture"]
 
@@ -23,10 +20,12 @@ def plot_plan(plan: Plan, ax: Axes | None = None, *, title: str | None = None) -
     """Targets (by cluster; unsatisfied ones marked), visibility disks, paths per vehicle with
     their starts and ends, and a legend: enough to brief a mission with."""
     if ax is None:
-        _, ax = plt.subplots(figsize=(9, 7))
+        import matplotlib.pyplot as plt  # only here: a notebook's or a script's own figure
+
+        ax = plt.gca()
     mission = plan.mission
     positions = mission.positions
-    colours = plt.get_cmap("tab10")
+    colours = colormaps["tab10"]
     clusters = list(plan.clusters) or [-1] * len(mission.targets)
     sizes = {c: clusters.count(c) for c in set(clusters)}
     if plan.disk_radii is not None:
@@ -49,14 +48,21 @@ def plot_plan(plan: Plan, ax: Axes | None = None, *, title: str | None = None) -
     if len(mission.targets) <= 40:
         for target in mission.targets:
             ax.annotate(target.id, (target.x, target.y), fontsize=7, xytext=(3, 3),
-                        textcoords="offset points")
+                        textcoords="offset points", zorder=6)
     handles = []
     times = dict(zip(plan.verification.vehicle_ids, plan.verification.path_times, strict=True))
+    shared: dict[tuple[float, float], int] = {}  # vehicles already drawn at a start
     for i, tour in enumerate(plan.tours):
         colour = colours(i % 10)
         ax.plot(tour.points[:, 0], tour.points[:, 1], color=colour, linewidth=1.4, zorder=2)
-        ax.plot(*tour.points[0], marker="s", color=colour, markersize=7, zorder=5)
-        ax.plot(*tour.points[-1], marker="X", color=colour, markersize=7, zorder=5)
+        # Vehicles that share a start get nested squares, each smaller, so all stay visible.
+        start = (float(tour.points[0, 0]), float(tour.points[0, 1]))
+        nested = shared.get(start, 0)
+        shared[start] = nested + 1
+        ax.plot(*tour.points[0], marker="s", color=colour, markeredgecolor="white",
+                markersize=max(3.0, 9.0 - 2.5 * nested), zorder=5 + 0.01 * nested)
+        ax.plot(*tour.points[-1], marker="X", color=colour, markeredgecolor="white",
+                markersize=6, zorder=4)
         handles.append(Line2D([], [], color=colour,
                               label=f"{tour.vehicle_id}: {times[tour.vehicle_id]:.4g} s"))
     handles += [
@@ -69,7 +75,9 @@ def plot_plan(plan: Plan, ax: Axes | None = None, *, title: str | None = None) -
     if short.any():
         handles.append(Line2D([], [], marker="o", linestyle="", markerfacecolor="none",
                               markeredgecolor="red", label="NOT satisfied"))
-    ax.legend(handles=handles, loc="best", fontsize=8, framealpha=0.85)
+    # Outside the map, so that it never covers a path.
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+              framealpha=0.85, borderaxespad=0.0)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -81,11 +89,8 @@ def plot_plan(plan: Plan, ax: Axes | None = None, *, title: str | None = None) -
 
 
 def save_plan_picture(plan: Plan, path: str | Path, *, title: str | None = None) -> None:
-    """plot_plan into a PNG file."""
-    fig, ax = plt.subplots(figsize=(9, 7))
-    try:
-        plot_plan(plan, ax, title=title)
-        fig.tight_layout()
-        fig.savefig(path, dpi=130)
-    finally:
-        plt.close(fig)
+    """plot_plan into a PNG file (on a figure of its own: no pyplot, no backend)."""
+    fig = Figure(figsize=(11, 7))
+    plot_plan(plan, fig.subplots(), title=title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)

@@ -120,29 +120,10 @@ def test_same_seed_and_budget_give_the_same_plan():
         assert a.target_ids == b.target_ids and np.array_equal(a.points, b.points)
 
 
-def test_clusters_match_a_brute_force_overlap_graph():
-    """Cluster numbers equal the components of the all-pairs overlap graph, also across the
-    chunks the KD-tree search works in."""
-    from scipy.sparse.csgraph import connected_components
-
-    from tourplan.geometry import _overlap_components
-
-    rng = np.random.default_rng(4)
-    centres = rng.uniform(0, 100, (300, 2))
-    radii = rng.uniform(0.5, 4.0, 300)
-    gaps = np.hypot(*(centres[:, None] - centres[None]).transpose(2, 0, 1))
-    _, want = connected_components(gaps <= radii[:, None] + radii[None, :], directed=False)
-    got = _overlap_components(centres, radii, chunk=37)
-    # Same partition: a bijection between labels.
-    pairs = set(zip(got.tolist(), want.tolist(), strict=True))
-    assert len(pairs) == len(set(got.tolist())) == len(set(want.tolist()))
-    assert got[0] == 0 and all(got[i] <= max(got[:i], default=-1) + 1 for i in range(300))
-
-
 def test_interrupt_keeps_the_best_verified_plan_when_asked(monkeypatch):
     """Ctrl-C after a first verified variant: with keep_best_on_interrupt that plan comes
     back (verified, marked interrupted); without it the interrupt propagates."""
-    import tourplan.planner as planner
+    import tourplan.planner.pipeline as planner
 
     real = planner._plan_variant
     calls = []
@@ -156,7 +137,7 @@ def test_interrupt_keeps_the_best_verified_plan_when_asked(monkeypatch):
     monkeypatch.setattr(planner, "_plan_variant", interrupted_after_one)
     mission = _random_mission(3, Sensor.LOW_SNR, n=5, m=1)
     result = plan(mission, keep_best_on_interrupt=True, **FAST)
-    assert result.ok and result.solver["interrupted"] and verify(mission, result.paths).ok
+    assert result.ok and result.solver.interrupted and verify(mission, result.paths).ok
     calls.clear()
     with pytest.raises(KeyboardInterrupt):
         plan(mission, **FAST)

@@ -1,0 +1,108 @@
+"""Disk radii and loiters: the state that the planner's verify-and-repair rounds adjust.
+
+Under shannon, a target that even a pass straight through cannot satisfy is loitered over: a
+circle around it flown for as many radians as its requirement needs. A loiter is flown at the
+serving vehicle's own circle (its turn radius; a free-turn vehicle's the user's loiter radius,
+else k/2) with that vehicle's gain: before routing each loiter is sized for the vehicle that
+would fly it fastest, and once the routes are known, for the vehicle that flies it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InfeasibleError
+from ..mission import Mission, Vehicle
+from ..sensing import rate
+
+__all__ = ["DEFAULT_LOITER_FRACTION", "MAX_LOITER_LAPS", "DiskState", "initial_state",
+           "start_loiter", "check_loiter", "loiter_circle", "assign_loiters"]
+
+# Loiter circle radius where the vehicle has no turn radius and the user gave none: this
+# fraction of the target's k. At r = k/2 a circle collects w ln 17 per second, so one lap
+# (pi k metres) gets about what a pass straight through the target does.
+DEFAULT_LOITER_FRACTION = 0.5
+MAX_LOITER_LAPS = 10_000
+
+
+@dataclass
+class DiskState:
+    """What the repair loop adjusts: disk radii and loiter sweeps per target."""
+
+    radii: np.ndarray  # current disk radius (turning points stay within it)
+    loiter_radius: np.ndarray  # circle radius of a loiter (per target, for its vehicle)
+    loiter_sweep: np.ndarray  # radians flown around the target; 0 = no loiter
+    loiter_gain: np.ndarray  # w/V of the vehicle the loiter is sized for
+
+    def copy(self) -> DiskState:
+        return DiskState(self.radii.copy(), self.loiter_radius.copy(), self.loiter_sweep.copy(),
+                         self.loiter_gain.copy())
+
+
+def loiter_circle(vehicle: Vehicle, k: float, loiter_radius: float | None) -> float:
+    """The circle a vehicle loiters on: its turn radius, or for free turns the user's loiter
+    radius, else DEFAULT_LOITER_FRACTION x k."""
+    if vehicle.turn_radius > 0:
+        return vehicle.turn_radius
+    return loiter_radius if loiter_radius is not None else DEFAULT_LOITER_FRACTION * k
+
+
+def _loiter_seconds(mission: Mission, vehicle: Vehicle, j: int, radius: float) -> float:
+    target = mission.targets[j]
+    return target.info / (vehicle.bandwidth * float(rate(mission.sensor, target.k, radius)))
+
+
+def initial_state(mission: Mission, pass_radii: np.ndarray,
+                  loiter_radius: float | None) -> DiskState:
+    """Pass radii as disks; loiters where no pass can suffice, each sized for the vehicle
+    that would fly it fastest (routing sees that loiter's length)."""
+    n = len(mission.targets)
+    state = DiskState(radii=pass_radii.astype(float).copy(), loiter_radius=np.zeros(n),
+                      loiter_sweep=np.zeros(n), loiter_gain=np.zeros(n))
+    for j, target in enumerate(mission.targets):
+        options = [(_loiter_seconds(mission, v, j, loiter_circle(v, target.k, loiter_radius)),
+                    loiter_circle(v, target.k, loiter_radius), v.gain) for v in mission.vehicles]
+        _, state.loiter_radius[j], state.loiter_gain[j] = min(options)
+    for j in np.flatnonzero(state.radii <= 0):
+        start_loiter(mission, state, j)
+    return state
+
+
+def assign_loiters(mission: Mission, orders: list[list[int]], state: DiskState,
+                   loiter_radius: float | None) -> None:
+    """Size each loiter for the vehicle whose route serves it: its circle and its gain."""
+    for vehicle, order in zip(mission.vehicles, orders, strict=True):
+        for j in order:
+            if state.loiter_sweep[j] > 0:
+                state.loiter_radius[j] = loiter_circle(vehicle, mission.targets[j].k,
+                                                       loiter_radius)
+                state.loiter_gain[j] = vehicle.gain
+                state.loiter_sweep[j] = 0.0
+                start_loiter(mission, state, j)
+
+
+def start_loiter(mission: Mission, state: DiskState, j: int) -> None:
+    """Turn target j into a loiter: enough angle to collect its requirement on its circle
+    at its loiter's gain."""
+    target = mission.targets[j]
+    radius = state.loiter_radius[j]
+    per_metre = state.loiter_gain[j] * float(rate(mission.sensor, target.k, radius))
+    state.radii[j] = radius
+    state.loiter_sweep[j] = max(state.loiter_sweep[j], target.info / per_metre / radius)
+    check_loiter(mission, state, j)
+
+
+def check_loiter(mission: Mission, state: DiskState, j: int) -> None:
+    """A loiter of more than MAX_LOITER_LAPS laps is not a plan anyone would fly (and its
+    sampled circles would not fit in a file): infeasible as asked, with what would help."""
+    laps = state.loiter_sweep[j] / (2 * math.pi)
+    if laps > MAX_LOITER_LAPS:
+        target = mission.targets[j]
+        raise InfeasibleError(
+            f"target {target.id!r} would need {laps:.3g} loiter laps of radius "
+            f"{state.loiter_radius[j]:.3g} m (more than {MAX_LOITER_LAPS}): its requirement "
+            f"{target.info:g} is out of reach for k = {target.k:g}; lower it, or set "
+            "--loiter-radius")

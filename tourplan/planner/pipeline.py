@@ -1,0 +1,201 @@
+"""The planner: disks -> min-max routing -> refinement -> verify-and-repair -> Plan.
+
+1. Every target gets a visibility disk (the pass radius for the fleet's smallest gain w/V; the
+   last target of a free-end tour is approached head-on, so its disk is the approach radius).
+   Under shannon, a target that even a pass straight through cannot satisfy is loitered over.
+2. The fleet is routed for the makespan (`tourplan.routing`) on close-enough costs in time:
+   centre distances less a factor times both radii; several factors are tried and the fastest
+   verified plan is kept.
+3. Each tour's turning points are moved inside their disks to shorten it (straight legs joined
+   by short turns, the paper's Proposition 1); turn-radius vehicles fly Dubins curves.
+4. The integrator checks the whole plan. A target short of its requirement gets its disk
+   shrunk (or its loiter lengthened) and the tours are re-refined, until every target is
+   satisfied; a plan that cannot be repaired raises InfeasibleError. Then disks of targets
+   with a large surplus are grown while the plan stays verified and gets faster.
+The reported mission time is always the verified one. The whole run spends one budget (a
+`Stop`): with an iteration budget, no stage reads the clock.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import InfeasibleError
+from ..geometry import visibility_disks
+from ..mission import Mission
+from ..routing import solve_routing
+from ..stop import Stop
+from ..tours import Plan, Tour
+from ..verify import Verification, collected_information, verify
+from .callbacks import PlanCallbacks
+from .costs import routing_problem
+from .loiters import DiskState, assign_loiters, initial_state
+from .params import PlannerParams
+from .repair import grow_surplus, repair
+from .stats import PlannerStats
+from .tours import order_for_turning, refine_and_verify, use_approach_radii
+
+__all__ = ["plan", "plan_with_confidence"]
+
+log = logging.getLogger("tourplan")
+
+_MAX_REPAIRS = 40
+# Above this many targets only one cost factor is tried (routing is decomposed there, and
+# each variant costs a full routing run).
+_SINGLE_VARIANT_ABOVE = 400
+# Routing sees |c_i - c_j| - shrink (r_i + r_j): 1 assumes both disks are crossed at their
+# near edges (optimistic where the tour turns), 0 routes between centres. Which is best
+# depends on the mission (5-7 % apart in t_f on the shipped examples), so small missions try
+# several and keep the fastest verified plan.
+_COST_SHRINKS = (1.0, 0.6, 0.3, 0.0)
+_ROUTING_SHARE = 0.8
+_EXPECTED_VERIFICATIONS = 4  # refine-verify rounds after routing: first, repairs, growth
+
+
+def plan(mission: Mission, params: PlannerParams | None = None, *,
+         callbacks: PlanCallbacks | None = None, **options: Any) -> Plan:
+    """Verified, time-optimised tours for the whole fleet.
+
+    `params` (or the same fields as keyword arguments: time_limit, iterations, seed,
+    loiter_radius, keep_best_on_interrupt) set the search; see `PlannerParams`. The time limit
+    is the budget of the whole run: routing gets most of it, refinement and verify-and-repair
+    the rest (repairs are never cut short: a plan is only returned once it verifies). Raises
+    InfeasibleError when no repair satisfies every target. A KeyboardInterrupt propagates,
+    unless keep_best_on_interrupt is set and a verified plan already exists: that plan is
+    returned (its stats say interrupted).
+    """
+    if params is None:
+        params = PlannerParams(**options)
+    elif options:
+        raise TypeError(f"give either params or keyword options, not both: {sorted(options)}")
+    callbacks = callbacks or PlanCallbacks()
+    started = time.perf_counter()
+    stop = params.stop()
+    callbacks.on_start(len(mission.targets), len(mission.vehicles))
+    callbacks.on_phase("visibility disks")
+    disks = visibility_disks(mission)
+    initial = initial_state(mission, disks.radii, params.loiter_radius)
+    shrinks = _COST_SHRINKS if len(mission.targets) <= _SINGLE_VARIANT_ABOVE else (0.6,)
+    # Routing gets what the refine-verify-repair rounds that follow are not expected to need
+    # (a verification's cost is measured on a sample first); an iteration budget gives every
+    # variant the same count and reads no clock.
+    rounds_after = (_EXPECTED_VERIFICATIONS * _verification_seconds(mission)
+                    if stop.clocked else 0.0)
+    routing_seconds = max(0.2 * params.time_limit,
+                          _ROUTING_SHARE * params.time_limit - len(shrinks) * rounds_after)
+    best: _Variant | None = None
+    failure: InfeasibleError | None = None
+    interrupted = False
+    number = 0
+    for number, shrink in enumerate(shrinks, 1):
+        each = routing_seconds / len(shrinks)
+        if best is not None and stop.remaining_seconds() < each + rounds_after:
+            number -= 1
+            break  # no time for another variant
+        callbacks.on_phase(f"routing and repairing, variant {number}/{len(shrinks)}")
+        routing_stop = (Stop(seconds=max(1e-3, min(each, stop.remaining_seconds())))
+                        if stop.clocked else Stop(iterations=params.iterations))
+        try:
+            variant = _plan_variant(mission, initial, disks.radii, shrink, routing_stop,
+                                    stop, params)
+        except InfeasibleError as error:
+            failure = error
+            continue
+        except KeyboardInterrupt:
+            if not (params.keep_best_on_interrupt and best is not None):
+                raise
+            interrupted = True
+            break
+        if best is None or variant.result.mission_time < best.result.mission_time:
+            best = variant
+            callbacks.on_best(best.result.mission_time)
+    if best is None:
+        assert failure is not None
+        raise failure
+    wall = time.perf_counter() - started
+    stats = PlannerStats(params=params, cost_shrink=best.shrink, variants=number,
+                         routing=best.routing, repairs=best.repairs,
+                         growth_rounds=best.grown, stage="refine-and-repair",
+                         interrupted=interrupted, wall_s=wall)
+    log.info("plan: t_f %.6g s after %d repairs, %.2f s", best.result.mission_time,
+             best.repairs, wall)
+    callbacks.on_end(best.result.mission_time)
+    return Plan(mission, tuple(best.tours), best.result, clusters=disks.clusters,
+                disk_radii=best.state.radii.copy(), solver=stats)
+
+
+def plan_with_confidence(mission: Mission, confidence: float,
+                         params: PlannerParams | None = None, *,
+                         callbacks: PlanCallbacks | None = None, **options: Any) -> Plan:
+    """A plan that still satisfies targets with uncertain k or position (sigma_k, sigma_pos)
+    with probability `confidence`: planned on `estimation.conservative_mission` (lower k,
+    higher requirements), then verified and reported against the mission as given."""
+    from dataclasses import replace
+
+    from ..estimation import conservative_mission
+
+    careful = plan(conservative_mission(mission, confidence), params, callbacks=callbacks,
+                   **options)
+    stats = replace(careful.solver, confidence=confidence,
+                    conservative_required=tuple(careful.verification.required.tolist()))
+    return Plan(mission, careful.tours, verify(mission, careful.paths), careful.clusters,
+                careful.disk_radii, stats)
+
+
+@dataclass
+class _Variant:
+    """One routing variant carried through refinement and repair."""
+
+    shrink: float
+    tours: list[Tour]
+    result: Verification
+    state: DiskState
+    routing: Any
+    repairs: int
+    grown: int
+
+
+def _plan_variant(mission: Mission, initial: DiskState, pass_radii: np.ndarray, shrink: float,
+                  routing_stop: Stop, stop: Stop, params: PlannerParams) -> _Variant:
+    """Route on costs with the disks shrunk by `shrink`, then refine, verify, repair, and grow
+    surplus disks while the run's budget allows (repairs always run to a verified plan)."""
+    state = initial.copy()
+    problem = routing_problem(mission, state.radii, shrink,
+                              state.loiter_sweep * state.loiter_radius)
+    routes = solve_routing(problem, stop=routing_stop, seed=params.seed)
+    orders = [list(o) for o in routes.orders]
+    assign_loiters(mission, orders, state, params.loiter_radius)
+    order_for_turning(mission, orders, state, stop)
+    use_approach_radii(mission, orders, state, params.loiter_radius)
+    tours, result = refine_and_verify(mission, orders, state)
+    repairs = 0
+    while not result.satisfied.all():
+        if repairs >= _MAX_REPAIRS:
+            short = [mission.targets[j].id for j in np.flatnonzero(~result.satisfied)]
+            raise InfeasibleError(
+                f"could not satisfy target(s) {', '.join(short[:5])} after {repairs} repairs "
+                f"(collected/required {result.ratios[~result.satisfied].min():.4g})")
+        repair(mission, state, result, pass_radii)
+        tours, result = refine_and_verify(mission, orders, state)
+        repairs += 1
+    tours, result, grown = grow_surplus(mission, orders, state, tours, result, stop)
+    return _Variant(shrink, tours, result, state, routes.stats, repairs, grown)
+
+
+def _verification_seconds(mission: Mission) -> float:
+    """Seconds one verification of a plan is expected to take, measured on a sample: its
+    cost grows with targets x path segments (about targets + vehicles segments per plan)."""
+    sample = mission.positions[: min(len(mission.targets), 200)]
+    path = np.vstack([mission.vehicles[0].start, sample])
+    k = mission.visibility[: len(sample)]
+    collected_information(mission.sensor, path[:2], 1.0, sample[:1], k[:1])  # load compiled code
+    begun = time.perf_counter()
+    collected_information(mission.sensor, path, 1.0, sample, k)
+    per_pair = (time.perf_counter() - begun) / max(1, len(sample) * (len(path) - 1))
+    n = len(mission.targets)
+    return per_pair * n * (n + len(mission.vehicles))

@@ -1,0 +1,48 @@
+"""What a planning run reports about itself (plan.json's `solver`), as a typed record."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from .params import PlannerParams
+
+__all__ = ["PlannerStats"]
+
+
+@dataclass(frozen=True)
+class PlannerStats:
+    """How the returned plan was found.
+
+    cost_shrink: the close-enough cost factor of the winning routing variant; variants: how
+    many were tried; routing: the winner's routing statistics; repairs / growth_rounds: the
+    verify-and-repair rounds that shrank short disks and grew surplus ones; stage: which stage
+    produced the returned plan; interrupted: Ctrl-C ended the run early (keep-best);
+    confidence: the `--confidence` it was planned for, if any; wall_s: the whole run.
+    """
+
+    params: PlannerParams
+    cost_shrink: float
+    variants: int
+    routing: Any
+    repairs: int
+    growth_rounds: int
+    stage: str
+    wall_s: float
+    interrupted: bool = False
+    confidence: float | None = None
+    conservative_required: tuple[float, ...] | None = None
+    extra: dict = field(default_factory=dict)
+
+    name = "tourplan"
+
+    def to_dict(self) -> dict:
+        routing = self.routing.to_dict() if hasattr(self.routing, "to_dict") else self.routing
+        record = {"name": self.name, **asdict(self.params), "cost_shrink": self.cost_shrink,
+                  "variants": self.variants, "routing": routing, "repairs": self.repairs,
+                  "growth_rounds": self.growth_rounds, "stage": self.stage,
+                  "interrupted": self.interrupted, "wall_s": self.wall_s, **self.extra}
+        if self.confidence is not None:
+            record["confidence"] = self.confidence
+            record["conservative_required"] = list(self.conservative_required or ())
+        return record

@@ -1,0 +1,7 @@
+"""Pictures: one function per picture, each drawing on a given matplotlib Axes (`ax=None`
+draws on the current figure). Nothing here chooses matplotlib's backend: a notebook keeps its
+inline figures, and files are drawn on figures that need no backend at all."""
+
+from .plan import plot_plan, save_plan_picture
+
+__all__ = ["plot_plan", "save_plan_picture"]

@@ -1,0 +1,49 @@
+"""The min-max improvement phase: moves off the longest route and ruin-and-recreate."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from scipy.spatial.distance import cdist
+
+from tourplan.routing import RoutingProblem, improve_min_max, route_times
+from tourplan.routing.insertion import insertion_routes
+from tourplan.stop import Stop
+
+
+def test_improvement_moves_visits_off_the_longest_route():
+    """Starting from everything on one vehicle, the improvement phase balances the routes."""
+    rng = np.random.default_rng(0)
+    points = np.vstack([[[0, 0], [0, 0]], rng.uniform(-10, 10, (12, 2))])
+    problem = RoutingProblem(cdist(points, points), tuple(range(2, 14)), (0, 1), (0, 1),
+                             (1.0, 1.0))
+    lopsided = [list(range(2, 14)), []]
+    before = route_times(problem, lopsided).max()
+    orders, moves = improve_min_max(problem, lopsided, stop=Stop(iterations=2000))
+    after = route_times(problem, orders).max()
+    assert moves > 0 and after < 0.8 * before
+    assert sorted(sum(orders, [])) == list(range(2, 14))
+
+
+def test_ruin_and_recreate_keeps_the_best_it_saw():
+    """Record-to-record travel accepts worse solutions on the way (up to 5 % above the
+    record), yet what comes back is never worse than the start, even from a start that is
+    hard to improve (returning the last accepted solution instead fails this)."""
+    rng = np.random.default_rng(8)
+    points = np.vstack([[[50, 50]] * 4, rng.uniform(0, 100, (60, 2))])
+    problem = RoutingProblem(cdist(points, points), tuple(range(4, 64)), (0, 1, 2, 3),
+                             (0, 1, 2, 3), (1.0,) * 4)
+    start, _ = improve_min_max(problem, insertion_routes(problem), stop=Stop(iterations=3000))
+    before = route_times(problem, start).max()
+    for seed, iterations in itertools.product(range(6), (20, 40, 100)):
+        orders, _ = improve_min_max(problem, start, stop=Stop(iterations=iterations), seed=seed)
+        assert route_times(problem, orders).max() <= before * (1 + 1e-12)
+        assert sorted(sum(orders, [])) == list(range(4, 64))
+
+
+def test_asymmetric_distances_are_left_alone():
+    """2-opt reverses runs, so asymmetric distances skip the improvement phase."""
+    distances = np.array([[0.0, 1.0, 2.0], [5.0, 0.0, 1.0], [2.0, 1.0, 0.0]])
+    problem = RoutingProblem(distances, (1, 2), (0,), (0,), (1.0,))
+    assert improve_min_max(problem, [[2, 1]], stop=Stop(iterations=10)) == ([[2, 1]], 0)

@@ -1,0 +1,92 @@
+"""The routing entry point: dispatch, and budgets that make results repeatable."""
+
+from __future__ import annotations
+
+import itertools
+import time
+
+import numpy as np
+import pytest
+from scipy.spatial.distance import cdist
+
+from tourplan.routing import (
+    DECOMPOSE_ABOVE,
+    RoutingProblem,
+    route_times,
+    solve_close_enough,
+    solve_routing,
+)
+from tourplan.stop import Stop
+
+
+def _problem(visits: int, speeds: tuple[float, ...], seed: int = 1) -> RoutingProblem:
+    m = len(speeds)
+    rng = np.random.default_rng(seed)
+    points = np.vstack([[[0, 0]] * m, rng.uniform(0, 100, (visits, 2))])
+    return RoutingProblem(cdist(points, points), tuple(range(m, m + visits)), tuple(range(m)),
+                          (None,) * m, speeds)
+
+
+def _no_clock() -> float:
+    raise AssertionError("the clock was read under an iteration budget")
+
+
+def test_makespan_splits_work_between_vehicles_by_speed():
+    """Two vehicles at the centre of two far groups take one group each; times use speeds."""
+    points = np.array([[0, 0], [0, 0], [100, 0], [101, 0], [-100, 0], [-101, 0]], dtype=float)
+    problem = RoutingProblem(cdist(points, points), (2, 3, 4, 5), (0, 1), (None, None),
+                             (1.0, 2.0))
+    routes = solve_routing(problem, stop=Stop(iterations=50))
+    assert sorted(len(o) for o in routes.orders) == [2, 2]
+    assert routes.makespan == pytest.approx(101.0)
+    assert np.allclose(routes.times, route_times(problem, routes.orders))
+
+
+def test_iterations_make_routing_repeatable():
+    """With a search budget instead of a clock, two runs give the same routes."""
+    problem = _problem(30, (1.0, 1.5, 2.0))
+    first = solve_routing(problem, stop=Stop(iterations=30), seed=3)
+    second = solve_routing(problem, stop=Stop(iterations=30), seed=3)
+    assert first.orders == second.orders
+
+
+@pytest.mark.parametrize("visits, speeds", [
+    (40, (1.0,)),  # one vehicle: iterated local search
+    (30, (1.0, 1.5, 2.0)),  # several: OR-Tools, moves, ruin-and-recreate
+    (DECOMPOSE_ABOVE + 10, (1.0, 2.0)),  # decomposition
+])
+def test_an_iteration_budget_never_reads_its_clock(visits, speeds):
+    """A Stop whose clock raises: every phase of an iteration-budget search runs without it."""
+    problem = _problem(visits, speeds)
+    routes = solve_routing(problem, stop=Stop(iterations=300, clock=_no_clock), seed=4)
+    assert sorted(j for o in routes.orders for j in o) == list(problem.visits)
+    assert routes.stats.improvement_moves > 0
+
+
+def test_close_enough_iteration_budget_never_reads_its_clock():
+    """The close-enough search, too, runs on iterations alone without the stop's clock."""
+    rng = np.random.default_rng(12)
+    tour = solve_close_enough(rng.uniform(-50, 50, (14, 2)), np.full(14, 2.0), np.zeros(2),
+                              stop=Stop(iterations=3, clock=_no_clock))
+    assert tour.length > 0
+
+
+def test_a_runaway_clock_changes_no_decision(monkeypatch):
+    """The routing modules read the clock for statistics only: a perf_counter that jumps
+    a day per call gives the same routes as the real one, under an iteration budget."""
+    problems = [_problem(40, (1.0,)), _problem(30, (1.0, 1.5, 2.0))]
+    expected = [solve_routing(p, stop=Stop(iterations=200), seed=5).orders for p in problems]
+    ticks = itertools.count()
+    monkeypatch.setattr(time, "perf_counter", lambda: 86_400.0 * next(ticks))
+    for problem, orders in zip(problems, expected, strict=True):
+        assert solve_routing(problem, stop=Stop(iterations=200), seed=5).orders == orders
+    assert next(ticks) > 2  # the statistics did read the runaway clock
+
+
+def test_no_visits_give_empty_routes():
+    """Nothing to visit: empty routes; a fixed end still costs the way there."""
+    points = np.array([[0.0, 0.0], [3.0, 4.0]])
+    problem = RoutingProblem(cdist(points, points), (), (0, 0), (None, 1), (1.0, 1.0))
+    routes = solve_routing(problem, stop=Stop(iterations=1))
+    assert routes.orders == ((), ()) and routes.stats.solver == "none"
+    np.testing.assert_allclose(routes.times, [0.0, 5.0])

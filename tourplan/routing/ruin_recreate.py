@@ -1,0 +1,192 @@
+"""The min-max improvement phase: lower the makespan of given routes.
+
+One vehicle: iterated local search on its route. Several: each route so improved, moves of
+visits off the longest route, then ruin-and-recreate rounds (remove a few visits that lie
+close together, re-insert each by cheapest insertion, re-run the local search on the changed
+routes, accept by record-to-record travel on (makespan, total time)), keeping the best
+solution seen; the best is polished at the end.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..stop import Stop
+from .insertion import insert_cheapest
+from .local_search import improve_route, optimise_route, route_search, seed_state, xorshift
+from .problem import NodePaths, RoutingProblem, symmetric
+
+__all__ = ["improve_min_max"]
+
+_THRESHOLD = 0.05  # record-to-record acceptance: makespan up to 5 % above the best, falling to 0
+_STALL_BASE, _STALL_PER_VISIT = 20_000, 200  # ruin-and-recreate rounds without a new best
+_NEAR = 25  # neighbours of a visit that a ruin may remove with it
+_POLISH_MOVES = 10_000
+
+log = logging.getLogger("tourplan")
+
+
+def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *, stop: Stop,
+                    seed: int = 0) -> tuple[list[list[int]], int]:
+    """Routes of lower makespan from `orders`, and the iterations run.
+
+    One iteration is, for one vehicle, one kick of the iterated local search (see
+    `improve_route`); for several, one move of a visit off the longest route or one
+    ruin-and-recreate round (a few milliseconds at most on a few hundred visits). The local
+    optimisation of each route before and after, and the final moves off the longest route
+    (at most 10,000, each strictly lowering the larger of two route times), are bounded work
+    of their own that the stop does not count. The search also ends when 20,000 + 200 per
+    visit rounds bring no new best. Assumes symmetric distances (2-opt reverses runs).
+    """
+    paths = NodePaths(problem)
+    state = seed_state(seed)
+    orders = [list(o) for o in orders]
+    if not symmetric(paths.d):
+        log.info("routing: asymmetric distances, improvement phase skipped")
+        return orders, 0
+    if problem.num_vehicles == 1:
+        order, kicks = improve_route(paths, 0, orders[0], stop=stop, state=state)
+        return [order], kicks
+    orders = [route_search(paths, v, o, kicks=10 * len(o), stall=1000, state=state)
+              for v, o in enumerate(orders)]
+    orders, moved = _transfers(paths, orders, stop=stop)
+    search = _RuinRecreate(paths, orders, state)
+    best_orders, best_key = [list(o) for o in search.orders], _key(search.times)
+    phase = stop.share(1.0)  # the threshold falls over what is left of the budget
+    stall_limit = _STALL_BASE + _STALL_PER_VISIT * len(problem.visits)
+    rounds = stall = 0
+    while stall < stall_limit and not phase():
+        search.round(_THRESHOLD * max(0.0, 1.0 - _spent(phase)), best_key[0])
+        rounds += 1
+        key = _key(search.times)
+        if key < best_key:
+            best_orders, best_key, stall = [list(o) for o in search.orders], key, 0
+        else:
+            stall += 1
+    best_orders = [route_search(paths, v, o, kicks=20 * len(o), stall=2000, state=state)
+                   for v, o in enumerate(best_orders)]
+    best_orders, more = _transfers(paths, best_orders, stop=Stop(iterations=_POLISH_MOVES))
+    return best_orders, moved + rounds + more
+
+
+def _spent(stop: Stop) -> float:
+    """The share of `stop` used: of its iterations, or of its seconds, whichever is more
+    (the clock is read only when the stop has one)."""
+    spent = 0.0 if stop.iterations is None else stop.used / stop.iterations
+    if stop.clocked:
+        assert stop.seconds is not None
+        spent = max(spent, 1.0 - stop.remaining_seconds() / stop.seconds)
+    return spent
+
+
+def _key(times: np.ndarray) -> tuple[float, float]:
+    return float(times.max()), float(times.sum())
+
+
+def _best_transfer(paths: NodePaths, times: np.ndarray, orders: list[list[int]], longest: int
+                   ) -> tuple[float, int, int, int] | None:
+    """The move of one visit off the longest route that most lowers max(the two route times):
+    (that time, the visit's place in the longest route, the other vehicle, its edge)."""
+    d, speeds = paths.d, paths.speeds
+    path = paths.nodes(longest, orders[longest])
+    if len(path) <= 2:
+        return None
+    inner = path[1:-1]
+    saving = (d[path[:-2], inner] + d[inner, path[2:]] - d[path[:-2], path[2:]]
+              + paths.service[inner])
+    t_without = times[longest] - saving / speeds[longest]
+    best = None
+    best_value = times[longest] * (1 - 1e-9)
+    for other in range(len(orders)):
+        if other == longest:
+            continue
+        target = paths.nodes(other, orders[other])
+        a, b = target[:-1], target[1:]
+        # extra[u, e]: inserting visit u of the longest route on edge e of the other route.
+        extra = d[a][:, inner].T + d[inner][:, b] - d[a, b][None, :] + paths.service[inner, None]
+        e = np.argmin(extra, axis=1)
+        t_other = times[other] + extra[np.arange(len(inner)), e] / speeds[other]
+        value = np.maximum(t_without, t_other)
+        u = int(np.argmin(value))
+        if value[u] < best_value:
+            best_value, best = float(value[u]), (float(value[u]), u, other, int(e[u]))
+    return best
+
+
+def _transfers(paths: NodePaths, orders: list[list[int]], *, stop: Stop
+               ) -> tuple[list[list[int]], int]:
+    """Move visits off the longest route while that lowers the larger of the two times (one
+    iteration of `stop` per move)."""
+    times = paths.times(orders)
+    moves = 0
+    while True:
+        longest = int(np.argmax(times))
+        move = _best_transfer(paths, times, orders, longest)
+        if move is None or stop():
+            break
+        _, u, other, edge = move
+        node = orders[longest].pop(u)
+        orders[other].insert(edge, node)
+        for v in (longest, other):
+            orders[v] = optimise_route(paths, v, orders[v])
+            times[v] = paths.time(v, orders[v])
+        moves += 1
+    return orders, moves
+
+
+class _RuinRecreate:
+    """The current solution of ruin-and-recreate and one round of it (`round`)."""
+
+    def __init__(self, paths: NodePaths, orders: list[list[int]], state: np.ndarray) -> None:
+        self.paths, self.state = paths, state
+        self.orders = orders
+        self.times = paths.times(orders)
+        visits = np.asarray(paths.problem.visits)
+        self.visits = visits
+        width = min(len(visits), _NEAR)
+        self.near = np.empty((len(visits), width), dtype=int)
+        for lo in range(0, len(visits), 512):  # row blocks: no second N x N matrix
+            sub = paths.d[np.ix_(visits[lo:lo + 512], visits)]
+            part = np.argpartition(sub, width - 1, axis=1)[:, :width]
+            rank = np.argsort(np.take_along_axis(sub, part, axis=1), axis=1, kind="stable")
+            self.near[lo:lo + 512] = visits[np.take_along_axis(part, rank, axis=1)]
+        self.index = {int(x): i for i, x in enumerate(visits)}
+
+    def round(self, threshold: float, record: float) -> bool:
+        """One ruin-and-recreate step, accepted when it improves the current solution or keeps
+        the makespan within `threshold` of the record; True when it improved."""
+        orders = [list(o) for o in self.orders]
+        times = self.times.copy()
+        n = len(self.visits)
+        longest = int(np.argmax(times))
+        if orders[longest] and xorshift(self.state, 2) == 0:
+            seed_node = orders[longest][xorshift(self.state, len(orders[longest]))]
+        else:
+            seed_node = int(self.visits[xorshift(self.state, n)])
+        count = 1 + xorshift(self.state, max(2, min(n // 8, 12)))
+        removed = [int(x) for x in self.near[self.index[seed_node], :count]]
+        removed_set = set(removed)
+        touched = set()
+        for v, order in enumerate(orders):
+            kept = [x for x in order if x not in removed_set]
+            if len(kept) != len(order):
+                orders[v] = kept
+                times[v] = self.paths.time(v, kept)
+                touched.add(v)
+        for t in range(len(removed) - 1, 0, -1):  # random insertion order
+            j = xorshift(self.state, t + 1)
+            removed[t], removed[j] = removed[j], removed[t]
+        for node in removed:
+            touched.add(insert_cheapest(self.paths, orders, times, node))
+        for v in touched:
+            orders[v] = route_search(self.paths, v, orders[v], kicks=0, stall=1,
+                                     state=self.state)
+            times[v] = self.paths.time(v, orders[v])
+        new, old = _key(times), _key(self.times)
+        if new < old or new[0] <= record * (1.0 + threshold):
+            self.orders, self.times = orders, times
+            return new < old
+        return False

@@ -1,0 +1,71 @@
+"""Routes for the makespan on one problem as a whole: exact for a handful of visits,
+otherwise a first solution (OR-Tools, or cheapest insertion) improved by our own search."""
+
+from __future__ import annotations
+
+import logging
+import time
+
+from ..stop import Stop
+from .exact import EXACT_MAX_VISITS, exact_routes
+from .insertion import insertion_routes
+from .or_tools import ORTOOLS_MAX_NODES, ortools_routes
+from .problem import OrToolsStats, Routes, RoutingProblem, RoutingStats, route_times
+from .ruin_recreate import improve_min_max
+
+__all__ = ["search_routes"]
+
+log = logging.getLogger("tourplan")
+
+_SEARCH_SHARE = 0.3  # share of the seconds for OR-Tools when our improvement phase follows
+# OR-Tools' solution limit: a tenth of the iterations, at most this many. On 30 visits and 3
+# vehicles a guided-local-search solution cost 5 ms (2,000 took 10 s), a ruin-and-recreate
+# round 0.2 ms, and 200 solutions gave no better start for the improvement than 2,000 did.
+_MAX_ORTOOLS_SOLUTIONS = 100
+
+
+def search_routes(problem: RoutingProblem, *, stop: Stop, seed: int = 0,
+                  improve: bool = True) -> Routes:
+    """Routes minimising the makespan, without decomposition.
+
+    Up to EXACT_MAX_VISITS visits the routes are exact (bounded work, no budget needed).
+    Otherwise OR-Tools gives a first solution on 30 % of the seconds and a solution limit
+    of a tenth of the iterations (at most 100), or cheapest insertion where OR-Tools cannot
+    take the problem or finds nothing; then `improve_min_max` spends the rest of the seconds
+    and all the iterations (its rounds), unless `improve` is False (OR-Tools then gets the
+    whole budget).
+    """
+    started = time.perf_counter()  # for the statistics only
+    if not problem.visits:
+        orders = tuple(() for _ in problem.starts)
+        times = route_times(problem, orders)
+        return Routes(orders, times, RoutingStats("none", float(times.max()), 0.0))
+    if len(set(problem.visits)) <= EXACT_MAX_VISITS:
+        orders = exact_routes(problem)
+        times = route_times(problem, orders)
+        return Routes(orders, times, RoutingStats("exact", float(times.max()),
+                                                  time.perf_counter() - started))
+    ortools: OrToolsStats | None = None
+    if len(problem.distances) > ORTOOLS_MAX_NODES:
+        orders, start = insertion_routes(problem), "insertion: too many nodes for OR-Tools"
+    else:
+        solutions = None if stop.iterations is None else max(1, min(
+            _MAX_ORTOOLS_SOLUTIONS, int(stop.remaining_iterations()) // 10))
+        phase = stop.share(_SEARCH_SHARE if improve else 1.0, iterations=solutions)
+        try:
+            orders, ortools = ortools_routes(problem, stop=phase)
+            start = "ortools"
+        except RuntimeError as error:  # no first solution in time: build one ourselves
+            log.info("routing: %s; starting from cheapest insertion", error)
+            orders, start = insertion_routes(problem), f"insertion: {error}"
+    start_makespan = float(route_times(problem, orders).max())
+    moves = 0
+    if improve:
+        orders, moves = improve_min_max(problem, orders, stop=stop, seed=seed)
+    times = route_times(problem, orders)
+    stats = RoutingStats("search", float(times.max()), time.perf_counter() - started,
+                         start=start, start_makespan=start_makespan, ortools=ortools,
+                         improvement_moves=moves)
+    log.info("routing: makespan %.6g s (first solution %.6g s)", stats.makespan,
+             start_makespan)
+    return Routes(tuple(tuple(o) for o in orders), times, stats)

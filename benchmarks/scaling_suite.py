@@ -48,7 +48,7 @@ def scaling_mission(targets: int, vehicles: int, *, seed: int = 0):
 def measure(targets: int, vehicles: int, time_limit: float, seed: int) -> dict:
     """In this process: plan + verify, then verify alone; times and peaks."""
     from tourplan.planner import plan
-    from tourplan.verify import verify
+    from tourplan.verification import verify
 
     mission = scaling_mission(targets, vehicles, seed=seed)
     began = time.perf_counter()

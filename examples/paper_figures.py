@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 from tourplan import Mission, Target, Vehicle  # noqa: E402
 from tourplan.estimation import track_along_path  # noqa: E402
 from tourplan.simulate import default_planner, simulate_run  # noqa: E402
-from tourplan.verify import steady_state_variance  # noqa: E402
+from tourplan.verification import steady_state_variance  # noqa: E402
 
 K_TRUE, RADIUS, SPEED, BANDWIDTH = 10.0, 15.0, 2.0, 1.5
 R_W = 40.0  # the paper's process-noise intensity for Fig. 2

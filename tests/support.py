@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tourplan import Mission
-from tourplan.verify import verify
+from tourplan.verification import verify
 
 __all__ = ["check_plan"]
 

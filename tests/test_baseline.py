@@ -15,7 +15,7 @@ from tourplan.baseline import candidate_orders, solve_baseline, turning, visitin
 from tourplan.cli import main
 from tourplan.geometry import visibility_disks
 from tourplan.sensing import segment_integrals
-from tourplan.verify import verify
+from tourplan.verification import verify
 
 SPEED, BANDWIDTH = 2.0, 1.5
 GAIN = BANDWIDTH / SPEED

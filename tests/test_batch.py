@@ -25,7 +25,7 @@ from tourplan.cli import main  # noqa: E402
 from tourplan.errors import InputError  # noqa: E402
 from tourplan.planner import plan  # noqa: E402
 from tourplan.readers import read_mission, read_waypoints  # noqa: E402
-from tourplan.verify import verify  # noqa: E402
+from tourplan.verification import verify  # noqa: E402
 
 # A fixed search budget; the generous clock never binds, so results repeat exactly even on a
 # loaded machine (the routing's improvement phase also stops at the clock).

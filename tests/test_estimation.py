@@ -16,7 +16,7 @@ from tourplan.estimation import (
     track_along_path,
 )
 from tourplan.sensing import pass_radius
-from tourplan.verify import riccati_variance, steady_state_variance
+from tourplan.verification import riccati_variance, steady_state_variance
 
 PATH = np.array([[0.0, 0.0], [40.0, 6.0], [55.0, -10.0], [20.0, -30.0]])
 TRUTH = np.array([0.3, 30.0, -4.0, 9.0])  # Z, A, B, k

@@ -9,7 +9,7 @@ from scipy.integrate import quad
 
 from tourplan import InputError, Mission, Sensor, Target, Vehicle, verify
 from tourplan.sensing import rate
-from tourplan.verify import riccati_variance, steady_state_variance
+from tourplan.verification import riccati_variance, steady_state_variance
 
 
 def _quadrature(sensor, points, gain, target, k) -> float:

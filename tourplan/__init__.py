@@ -21,7 +21,7 @@ __version__ = "0.1.0"
 # public name -> module that defines it
 _LAZY = {
     "Mission": "mission", "Sensor": "mission", "Target": "mission", "Vehicle": "mission",
-    "Verification": "verify", "verify": "verify",
+    "Verification": "verification", "verify": "verification",
     "read_mission": "readers",
     "write_plan": "outputs",
     "Plan": "tours", "Tour": "tours",
@@ -42,7 +42,7 @@ if TYPE_CHECKING:
     from .readers import read_mission
     from .stop import Stop
     from .tours import Plan, Tour
-    from .verify import Verification, verify
+    from .verification import Verification, verify
 
 
 def __getattr__(name: str) -> Any:

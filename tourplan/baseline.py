@@ -67,7 +67,7 @@ from .nlp import arc_information, ca, sinc, straight_information
 from .routing import EXACT_MAX_VISITS, RoutingProblem, exact_routes
 from .sensing import approach_radius, pass_radius
 from .tours import Plan, Tour, make_plan
-from .verify import collected_information
+from .verification import collected_information
 
 __all__ = [
     "REGULARISATION",

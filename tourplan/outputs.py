@@ -83,7 +83,7 @@ def plan_json(plan: Plan) -> dict:
                                                    strict=True)
         ],
         "end_errors": list(result.end_errors),
-        "solver": plan.solver,
+        "solver": plan.solver.to_dict() if plan.solver is not None else {},
     }
 
 

@@ -51,7 +51,7 @@ from .mission import Mission
 from .outputs import atomic_directory
 from .sensing import approach_radius, segment_integrals
 from .tours import Plan
-from .verify import SATISFACTION_TOLERANCE, Verification, verify
+from .verification import SATISFACTION_TOLERANCE, Verification, verify
 
 __all__ = [
     "Planner",

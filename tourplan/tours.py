@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 
 from .mission import Mission
-from .verify import Verification, verify
+from .verification import Verification, verify
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -44,7 +44,7 @@ class Tour:
 class Plan:
     """Tours for the fleet, with what the integrator says they collect.
 
-    `verification` always comes from `tourplan.verify.verify` on exactly these points;
+    `verification` always comes from `tourplan.verification.verify` on exactly these points;
     `mission_time` is the verified t_f. `clusters` gives each target's cluster number (targets
     whose visibility disks connect share one), `disk_radii` the visibility disk radii used,
     `solver` the typed report of whatever produced the plan.

@@ -48,7 +48,7 @@ def _mission_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _verify_command(args: argparse.Namespace) -> int:
     from ..readers import read_mission, read_waypoints
-    from ..verify import verify
+    from ..verification import verify
 
     mission = read_mission(args.targets, args.vehicles, args.sensor)
     paths = read_waypoints(args.waypoints, mission)

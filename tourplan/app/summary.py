@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from ..tours import Plan
-    from ..verify import Verification
+    from ..verification import Verification
 
 __all__ = ["table", "verification_table", "plan_summary"]
 

@@ -31,7 +31,7 @@ from ..mission import Mission
 from ..routing import solve_routing
 from ..stop import Stop
 from ..tours import Plan, Tour
-from ..verify import Verification, collected_information, verify
+from ..verification import Verification, collected_information, verify
 from .callbacks import PlanCallbacks
 from .costs import routing_problem
 from .loiters import DiskState, assign_loiters, initial_state

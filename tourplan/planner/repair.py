@@ -9,7 +9,7 @@ from ..mission import Mission, Sensor
 from ..sensing import rate
 from ..stop import Stop
 from ..tours import Tour
-from ..verify import Verification
+from ..verification import Verification
 from .loiters import DiskState, check_loiter, start_loiter
 from .tours import refine_and_verify
 

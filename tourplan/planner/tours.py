@@ -10,7 +10,7 @@ from ..mission import Mission, Vehicle
 from ..sensing import approach_radius
 from ..stop import Stop
 from ..tours import Tour
-from ..verify import Verification, verify
+from ..verification import Verification, verify
 from .loiters import DiskState, loiter_circle, start_loiter
 
 __all__ = ["refined_tour", "refine_and_verify", "use_approach_radii", "order_for_turning"]

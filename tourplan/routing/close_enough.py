@@ -9,7 +9,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..refine import shortest_through_disks
+from ..geometry import shortest_through_disks
 from ..stop import Stop
 from .local_search import double_bridge, route_search, seed_state
 from .problem import NodePaths, RoutingProblem, RoutingStats
@@ -118,7 +118,7 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
 
     A first order comes from `solve_routing` on close-enough costs (centre distance less both
     radii, a lower bound on each leg). Then, alternately: the exact turning points of the
-    order (`tourplan.refine.shortest_through_disks`, a second-order cone program); disks the
+    order (`tourplan.geometry.shortest_through_disks`, a second-order cone program); disks the
     tour crosses anyway lose their turning point (the tour is re-solved without them and any
     disk left untouched is put back where it is cheapest); the order is re-optimised as a tour
     through the remaining points (iterated local search). The best tour that touches every

@@ -8,12 +8,13 @@ best result does not verify is reported as such, not counted in the ratios.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 
 import numpy as np
 
-from tourplan.baseline import solve_baseline
+from tourplan.baseline import BaselineParams, solve_baseline
 from tourplan.mission import Mission, Sensor, Target, Vehicle
 from tourplan.planner import plan
 
@@ -40,11 +41,14 @@ def random_mission(index: int, *, seed: int = 0) -> Mission:
 
 def run_control(*, count: int, time_limit: float, seed: int,
                 report: Callable[[str], None], starts: int = 3, nodes: int = 40,
-                max_iterations: int = 500, baseline_time_limit: float = 60.0
+                max_iterations: int = 500, solve_time_limit: float = 60.0
                 ) -> tuple[list[dict], dict]:
     """Planner vs. baseline (multi-start) vs. baseline polished from the planner's plan.
-    nodes, max_iterations and baseline_time_limit (per IPOPT solve) size the baseline."""
+    nodes, max_iterations and solve_time_limit (per IPOPT solve) size the baseline."""
     rows = []
+    cold = BaselineParams(starts=starts, seed=seed, nodes=nodes, max_iterations=max_iterations,
+                          solve_time_limit=solve_time_limit)
+    warm = dataclasses.replace(cold, starts=0)
     for index in range(count):
         mission = random_mission(index, seed=seed)
         began = time.perf_counter()
@@ -56,22 +60,19 @@ def run_control(*, count: int, time_limit: float, seed: int,
                "planner_verified": ours.ok}
         began = time.perf_counter()
         try:
-            base = solve_baseline(mission, starts=starts, seed=seed, nodes=nodes,
-                                  max_iterations=max_iterations,
-                                  time_limit=baseline_time_limit)
+            base = solve_baseline(mission, params=cold)
             row.update(baseline_tf=base.mission_time, baseline_verified=base.ok)
         except Exception as error:  # noqa: BLE001 - a failed baseline is a measured outcome
             row.update(baseline_tf=None, baseline_verified=False, baseline_error=str(error))
         row["baseline_wall_s"] = time.perf_counter() - began
         began = time.perf_counter()
         try:
-            polished = solve_baseline(mission, initial=ours, starts=0, seed=seed, nodes=nodes,
-                                      max_iterations=max_iterations,
-                                      time_limit=baseline_time_limit)
-            if polished.ok:  # the combination keeps the better of the two plans
-                combined = min(polished.mission_time, ours.mission_time)
+            polished = solve_baseline(mission, params=warm, initial=ours)
+            if polished.ok:  # never worse than the planner's plan, which it may keep
                 row.update(polished_tf=polished.mission_time,
-                           polish_gain_pct=100.0 * (1 - combined / ours.mission_time))
+                           polish_kept_planner=polished.solver.warm_start_kept,
+                           polish_gain_pct=100.0 * (1 - polished.mission_time
+                                                    / ours.mission_time))
         except Exception as error:  # noqa: BLE001
             row["polish_error"] = str(error)
         row["polish_wall_s"] = time.perf_counter() - began
@@ -87,7 +88,7 @@ def run_control(*, count: int, time_limit: float, seed: int,
     settings = {"missions": count, "seed": seed, "planner_time_limit_s": time_limit,
                 "baseline_starts": starts, "baseline_nodes": nodes,
                 "baseline_max_iterations": max_iterations,
-                "baseline_time_limit_per_solve_s": baseline_time_limit,
+                "baseline_solve_time_limit_s": solve_time_limit,
                 "missions_drawn": f"3-10 targets uniform in {AREA:g} m square, k ~ U(1, 3), "
                                   "info ~ U(0.5, 3), 1-2 vehicles (speed 1, w 1), "
                                   "sensors alternating in pairs"}

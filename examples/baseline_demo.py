@@ -17,7 +17,7 @@ import itertools
 import numpy as np
 
 from tourplan import Mission, Target, Vehicle
-from tourplan.baseline import solve_baseline, turning
+from tourplan.baseline import BaselineParams, solve_baseline, turning
 from tourplan.geometry import visibility_disks
 
 
@@ -31,7 +31,7 @@ def proposition_1() -> None:
         mission = Mission(tuple(Target(f"t{i}", x, y, k=k, info=1.0)
                                 for i, (x, y) in enumerate(positions)), (_vehicle(),))
         disks = visibility_disks(mission)
-        plan = solve_baseline(mission, nodes=100, starts=3)
+        plan = solve_baseline(mission, params=BaselineParams(nodes=100, starts=3))
         turned = turning(plan, 2 * disks.radii)
         share = turned["outside"] / max(turned["inside"] + turned["outside"], 1e-300)
         print(f"Proposition 1, k = {k}: pass radius {disks.radii.mean():.3g} m, turning "
@@ -44,7 +44,7 @@ def proposition_2() -> None:
     for scale in (0.5, 1.0, 2.0, 4.0, 8.0, 16.0):
         mission = Mission((Target("a", 8.0, 3.0, k=scale, info=1.0),
                            Target("b", 14.0, -2.0, k=scale, info=1.0)), (_vehicle(),))
-        plan = solve_baseline(mission, nodes=60, starts=2)
+        plan = solve_baseline(mission, params=BaselineParams(nodes=60, starts=2))
         print(f"Proposition 2, k = {scale:5.2f}: t_f = {plan.mission_time:.5g} s "
               f"(verified {plan.ok})")
 
@@ -59,7 +59,7 @@ def corollary_1() -> None:
         if not visibility_disks(mission).poorly_visible.all():
             continue  # Corollary 1 speaks of isolated, poorly visible targets only
         trials += 1
-        plan = solve_baseline(mission, nodes=100, starts=4)
+        plan = solve_baseline(mission, params=BaselineParams(nodes=100, starts=4))
 
         def length(order: tuple[int, ...], xy: np.ndarray = xy) -> float:
             points = np.vstack([[0.0, 0.0], xy[list(order)]])
@@ -68,9 +68,10 @@ def corollary_1() -> None:
         shortest = tuple(f"t{i}" for i in min(itertools.permutations(range(5)), key=length))
         same = plan.tours[0].target_ids == shortest
         agree += same and plan.ok
-        tsp_start = [a for a in plan.solver["attempts"] if a["start"] == "order "
-                     + ",".join(shortest)]
-        tsp_time = f"{tsp_start[0]['mission_time']:.5g} s" if tsp_start else "not started"
+        tsp_start = [a for a in plan.solver.starts
+                     if a.label.split(" (try")[0] == "order " + ",".join(shortest) and a.verified]
+        tsp_time = (f"{min(a.mission_time for a in tsp_start):.5g} s" if tsp_start
+                    else "not verified from any try")
         print(f"Corollary 1, mission {trials}: baseline order {','.join(plan.tours[0].target_ids)}"
               f" (t_f {plan.mission_time:.5g} s), TSP order {','.join(shortest)} (its start: "
               f"{tsp_time}): {'same' if same else 'DIFFERENT'}"

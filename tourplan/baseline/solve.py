@@ -47,19 +47,21 @@ _WARM_SLACK = 1e-4
 # benchmark d they shortened a start's t_f by at most 3.6 % (median 0.3 %). Such a start can
 # be costly: on a 3-target mission (tests), t_f 96.6 against 34.5 took 5 of the 7.4 s.
 _ABANDON_FACTOR = 1.1
-# How a start is tried: (nodes at the polyline's corners, coarse first solve, heading window,
-# L-BFGS Hessian), in turn until one converges and verifies. IPOPT's success from a given
-# guess is erratic here, and each way rescued starts that the others lost on the 20 missions
-# of benchmark d: corners are what finds poorly visible targets; the coarse solve eases a
-# rough cold guess in; L-BFGS converged in under a second on two-vehicle polishes where the
-# exact Hessian ran out of iterations, and failed on others that the exact Hessian solved.
-# The heading window can slow the coarse solve badly where targets are poorly visible (the TSP
-# order of 4 targets of pass radius 0.53 m: 930 iterations with it, 20 without), so the
-# second cold way is the coarse solve without it, from the corners.
-_WARM_TRIES = ((True, False, False, False), (True, False, False, True),
-               (True, False, True, False), (False, True, True, False))
-_COLD_TRIES = ((False, True, True, False), (True, True, False, False),
-               (True, False, False, False), (True, False, False, True))
+# How a start is tried: (nodes at the polyline's corners, extra nodes around poorly visible
+# targets, coarse first solve, heading window, L-BFGS Hessian), in turn until one converges
+# and verifies. IPOPT's success from a given guess is erratic here, and each way rescued
+# starts that the others lost: on the 20 missions of benchmark d, corners found poorly visible
+# targets, the coarse solve eased a rough cold guess in, and L-BFGS converged in under a
+# second on two-vehicle polishes where the exact Hessian ran out of iterations (and failed on
+# others that it solved). On the Corollary 1 test missions (4 targets, pass radius 0.53 m, a
+# grid step of 2 m) the TSP order's first way ran out of 300 iterations on two of four; the
+# second way (corners, extra nodes, coarse, no window: the window slowed that coarse solve
+# from 20 to 930 iterations) converged in 20; the extra nodes alone, in the first way, lost
+# another mission, so they are a way of their own.
+_WARM_TRIES = ((True, False, False, False, False), (True, False, False, False, True),
+               (True, False, False, True, False), (False, False, True, True, False))
+_COLD_TRIES = ((False, False, True, True, False), (True, True, True, False, False),
+               (True, False, False, False, False), (True, False, False, False, True))
 
 
 def _rank(plan: Plan) -> tuple[int, float]:
@@ -180,11 +182,11 @@ def _solve_guess(problem: Transcription, paths: Mapping[str, np.ndarray], label:
     A try whose IPOPT run ended before convergence (out of iterations) is not the start's
     local optimum even when its path happens to verify: the next way is tried."""
     attempts: list[_Attempt] = []
-    for number, (corners, coarse, window, quasi_newton) in enumerate(_WARM_TRIES if warm
-                                                                     else _COLD_TRIES):
+    for number, (corners, focus, coarse, window, quasi_newton) in enumerate(
+            _WARM_TRIES if warm else _COLD_TRIES):
         if not (first and number == 0) and _spent(stop):
             break
-        x0 = problem.guess(paths, corners=corners, coarse=coarse)
+        x0 = problem.guess(paths, corners=corners, focus=focus, coarse=coarse)
         attempt = _solve_start(problem, x0, label + (f" (try {number + 1})" if number else ""),
                                coarse=coarse, window=window, quasi_newton=quasi_newton,
                                abandon_above=abandon_above, stop=stop)

@@ -272,10 +272,10 @@ class Transcription:
 
     # -- guesses and solutions -----------------------------------------------------------------
 
-    def guess(self, paths: Mapping[str, np.ndarray], *, corners: bool, coarse: bool
-              ) -> np.ndarray:
+    def guess(self, paths: Mapping[str, np.ndarray], *, corners: bool, focus: bool,
+              coarse: bool) -> np.ndarray:
         """Decision vector from polylines: nodes and grid by `place_nodes` (at the corners, or
-        at equal arc length, with extra nodes around poorly visible targets), headings from
+        at equal arc length; with focus, extra nodes around poorly visible targets), headings from
         the legs, turn rates from heading differences (clipped to the bound); the information
         states under the next solve's regularisation."""
         scale = self.scaling
@@ -283,10 +283,10 @@ class Transcription:
         finals = []
         for vehicle, layout in zip(self.mission.vehicles, self.layouts, strict=True):
             passes, _ = radii(self.mission, vehicle.gain)
-            focus = np.column_stack([self._targets, passes / scale.length])
             points = np.asarray(paths.get(vehicle.id, [vehicle.start]), dtype=float)
-            nodes, length, fractions = place_nodes((points - scale.origin) / scale.length,
-                                                   self.nodes, corners=corners, focus=focus)
+            nodes, length, fractions = place_nodes(
+                (points - scale.origin) / scale.length, self.nodes, corners=corners,
+                focus=np.column_stack([self._targets, passes / scale.length]) if focus else None)
             total = max(length, 1e-6) / (vehicle.speed / scale.speed)
             x0[layout.time] = total
             x0[layout.fractions] = fractions

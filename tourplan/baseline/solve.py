@@ -236,10 +236,10 @@ def solve_baseline(mission: Mission, *, params: BaselineParams | None = None,
     guesses = _guesses(mission, params, initial)
     attempts: list[_Attempt] = []
     for label, paths in guesses:
-        warm = label == "warm"
-        verified = [a.plan.mission_time for a in attempts if a.plan.ok]
         if attempts and _spent(stop):
             break
+        warm = label == "warm"
+        verified = [a.plan.mission_time for a in attempts if a.plan.ok]
         attempts += _solve_guess(
             problem, paths, label, warm=warm, stop=stop, first=not attempts,
             good_enough=initial.mission_time * (1 + _WARM_SLACK) if warm and initial

@@ -14,6 +14,8 @@ import pytest
 
 distributed = pytest.importorskip("distributed")
 
+from tourplan.cli import main  # noqa: E402
+
 from tourplan.batch import (  # noqa: E402
     RESULT_COLUMNS,
     BatchItem,
@@ -21,7 +23,6 @@ from tourplan.batch import (  # noqa: E402
     read_manifest,
     run,
 )
-from tourplan.cli import main  # noqa: E402
 from tourplan.errors import InputError  # noqa: E402
 from tourplan.planner import plan  # noqa: E402
 from tourplan.readers import read_mission, read_waypoints  # noqa: E402

@@ -194,39 +194,55 @@ def _batch_command(args: argparse.Namespace) -> int:
 # --- end batch ---
 
 
-# --- baseline and compare (issue 5); the logic is in tourplan.baseline ---
-def _baseline_settings(args: argparse.Namespace) -> dict:
-    return dict(starts=args.starts, nodes=args.nodes, refine=not args.no_refine, seed=args.seed,
-                max_iterations=args.max_iterations, solve_time_limit=args.solve_time_limit)
+# --- baseline and compare; the logic is in tourplan.baseline ---
+def _baseline_params(args: argparse.Namespace, *, time_limit: float | None):
+    from ..baseline import BaselineParams
+
+    return BaselineParams(starts=args.starts, nodes=args.nodes, refine=not args.no_refine,
+                          cold=getattr(args, "cold", False), seed=args.seed,
+                          max_iterations=args.max_iterations,
+                          solve_time_limit=args.solve_time_limit, time_limit=time_limit)
+
+
+def _left_of(time_limit: float | None, started: float) -> float | None:
+    """What is left of the command's budget (None: no limit), at least a millisecond."""
+    import time
+
+    return None if time_limit is None else max(1e-3, time_limit - (time.perf_counter() - started))
 
 
 def _baseline_command(args: argparse.Namespace) -> int:
+    import time
+
     from ..baseline import solve_baseline, warm_start_plan
     from ..outputs import write_plan
     from ..readers import read_mission
     from .summary import table
 
+    started = time.perf_counter()
     _check_output_folder(args.out)
     mission = read_mission(args.targets, args.vehicles, args.sensor)
+    _baseline_params(args, time_limit=args.time_limit)  # bad settings stop here, before work
     initial = None if args.cold else warm_start_plan(
-        mission, time_limit=args.time_limit, iterations=args.iterations, seed=args.seed)
-    settings = _baseline_settings(args)
-    settings["time_limit"] = settings.pop("solve_time_limit")
-    result = solve_baseline(mission, initial=initial, **settings)
-    if not result.ok:  # the planner only returns verified plans; never write one that is not
-        raise SolverError("internal: the plan did not verify; nothing was written")
+        mission, time_limit=args.planner_time_limit, iterations=args.planner_iterations,
+        seed=args.seed)
+    params = _baseline_params(args, time_limit=_left_of(args.time_limit, started))
+    result = solve_baseline(mission, params=params, initial=initial)
     write_plan(result, args.out, picture=not args.no_picture)
+    stats = result.solver
     if not args.quiet:
         print(plan_summary(result))
-        solver = result.solver
         print(table(("start", "t_f s", "verified", "IPOPT runs", "iterations"),
-                    [(a["start"], float(a["mission_time"]), bool(a["verified"]),
-                      len(a["solves"]), sum(s["iterations"] for s in a["solves"]))
-                     for a in solver["attempts"]]))
-        print(f"best start: {solver['best_start']}; N = {solver['final_nodes']}; "
-              f"wall time {solver['wall_time']:.3g} s")
+                    [(start.label, float(start.mission_time), start.verified,
+                      len(start.solves), sum(solve.iterations for solve in start.solves))
+                     for start in stats.starts]))
+        print(f"best start: {stats.winner}; N = {stats.final_nodes}; "
+              f"wall time {stats.wall_s:.3g} s")
         print(f"wrote {args.out}/waypoints.csv, plan.json, plan.geojson"
               + ("" if args.no_picture else ", plan.png"))
+    if stats.warm_start_kept:
+        print("tourplan: the reference did not improve on the planner (its warm start is "
+              "returned)", file=sys.stderr)
     if not result.ok:
         print("tourplan: the baseline's best result does NOT verify (written anyway, marked "
               "\"verified\": false in plan.json)", file=sys.stderr)
@@ -235,16 +251,22 @@ def _baseline_command(args: argparse.Namespace) -> int:
 
 
 def _compare_command(args: argparse.Namespace) -> int:
-    from ..baseline import compare, save_comparison_picture
+    import time
+
+    from ..baseline import compare
     from ..outputs import atomic_directory
+    from ..plotting import save_comparison_picture
     from ..readers import read_mission
     from .summary import table
 
+    started = time.perf_counter()
     if args.out:
         _check_output_folder(args.out)
     mission = read_mission(args.targets, args.vehicles, args.sensor)
-    result = compare(mission, time_limit=args.time_limit, iterations=args.iterations,
-                     **_baseline_settings(args))
+    result = compare(mission, params=_baseline_params(args, time_limit=_left_of(
+                         args.time_limit, started)),
+                     planner_time_limit=args.planner_time_limit,
+                     planner_iterations=args.planner_iterations)
     print(table(("method", "t_f s", "satisfied", "verified", "wall time s"), result.rows()))
     print(f"the baseline is {100 * result.gap:.3g} % faster than the planner"
           if result.gap >= 0 else
@@ -254,11 +276,11 @@ def _compare_command(args: argparse.Namespace) -> int:
             (staging / "comparison.json").write_text(json.dumps({
                 "planner": {"mission_time": result.planner.mission_time,
                             "verified": result.planner.ok,
-                            "wall_time": result.planner_wall_time},
+                            "wall_s": result.planner_wall_time},
                 "baseline": {"mission_time": result.baseline.mission_time,
                              "verified": result.baseline.ok,
-                             "wall_time": result.baseline_wall_time,
-                             "solver": result.baseline.solver},
+                             "wall_s": result.baseline_wall_time,
+                             "solver": result.baseline.solver.to_dict()},
                 "gap": result.gap}, indent=2) + "\n", encoding="utf-8")
             if not args.no_picture:
                 save_comparison_picture(result, str(staging / "comparison.png"))
@@ -282,10 +304,14 @@ def _baseline_arguments(parser: argparse.ArgumentParser) -> None:
                         help="wall seconds per IPOPT solve (default 60): a solve that does "
                         "not converge stops there, and the next way or start is tried")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    parser.add_argument("--time-limit", type=_positive_float, default=10.0,
-                        help="the planner's time limit, for the warm start (default 10)")
-    parser.add_argument("--iterations", type=int, default=None,
-                        help="the planner's fixed search budget instead of the clock")
+    parser.add_argument("--time-limit", type=_positive_float, default=None,
+                        help="seconds for the whole command (default: no limit); once spent, "
+                        "no new solve begins and the best verified result is returned")
+    parser.add_argument("--planner-time-limit", type=_positive_float, default=10.0,
+                        help="the planner's time limit in seconds, for the warm start "
+                        "(default 10)")
+    parser.add_argument("--planner-iterations", type=int, default=None,
+                        help="the planner's fixed search budget instead of its clock")
     parser.add_argument("--no-picture", action="store_true", help="skip the picture")
 # --- end baseline and compare ---
 

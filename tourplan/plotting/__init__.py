@@ -2,6 +2,7 @@
 draws on the current figure). Nothing here chooses matplotlib's backend: a notebook keeps its
 inline figures, and files are drawn on figures that need no backend at all."""
 
+from .comparison import plot_comparison, save_comparison_picture
 from .plan import plot_plan, save_plan_picture
 
-__all__ = ["plot_plan", "save_plan_picture"]
+__all__ = ["plot_plan", "save_plan_picture", "plot_comparison", "save_comparison_picture"]

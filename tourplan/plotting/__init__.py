@@ -14,7 +14,7 @@ from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Circle, Patch  # noqa: E402
 
-from .tours import Plan  # noqa: E402
+from ..tours import Plan  # noqa: E402
 
 __all__ = ["plot_plan", "save_plan_picture"]
 

@@ -9,9 +9,8 @@ import pytest
 
 from tourplan import Mission, Target, Vehicle
 from tourplan.cli import main
-from tourplan.outputs import write_plan
+from tourplan.io import parse_waypoints, write_plan
 from tourplan.planner import plan
-from tourplan.readers import parse_waypoints
 
 
 @pytest.fixture(scope="module")

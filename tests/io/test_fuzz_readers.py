@@ -21,10 +21,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tourplan import readers
 from tourplan.cli import main
 from tourplan.errors import InputError
-from tourplan.readers import parse_targets, parse_vehicles, read_targets
+from tourplan.io import parse_targets, parse_vehicles, read_targets, readers
 
 SOAK = bool(os.environ.get("TOURPLAN_SOAK"))
 FUZZ = settings(max_examples=2000 if SOAK else 120, deadline=None,

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .tours import Plan
+from ..tours import Plan
 
 __all__ = ["atomic_directory", "waypoints_csv", "plan_json", "plan_geojson", "write_plan"]
 
@@ -89,7 +89,7 @@ def plan_json(plan: Plan) -> dict:
 
 def plan_geojson(plan: Plan) -> dict:
     """Paths as LineStrings, targets as Points, visibility disks as Polygons, with ids."""
-    from .geometry import disk_polygons  # shapely stays in the geometry module
+    from ..geometry import disk_polygons  # shapely stays in the geometry module
 
     features = []
     for tour in plan.tours:
@@ -125,7 +125,7 @@ def write_plan(plan: Plan, out_dir: str | Path, *, picture: bool = True,
         (staging / "plan.geojson").write_text(json.dumps(plan_geojson(plan)) + "\n",
                                               encoding="utf-8")
         if picture:
-            from .plotting import save_plan_picture  # matplotlib only when a picture is made
+            from ..plotting import save_plan_picture  # matplotlib only when a picture is made
 
             save_plan_picture(plan, staging / "plan.png")
         for name, writer in (extra or {}).items():

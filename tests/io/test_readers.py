@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from tourplan import InputError, Mission
-from tourplan.readers import parse_targets, parse_vehicles, parse_waypoints, read_targets
+from tourplan.io import parse_targets, parse_vehicles, parse_waypoints, read_targets
 
 GOOD_TARGETS = "id,x,y,k,info,p0,p_final\na,1,2,3,4,,\nb,5,6,7,,2,0.5\n"
 GOOD_VEHICLES = "id,x,y,speed,bandwidth,heading,turn_radius,end_x,end_y\nv,0,0,1,1,,,,\n"

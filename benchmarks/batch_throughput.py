@@ -95,9 +95,8 @@ def measure(manifest: Path, workers: int, out: Path, *, pictures: bool, repeats:
 
 def _plan_one(paths: tuple[str, str, int, int, str]) -> float:
     """Reference job: what a worker does for one mission, without Dask."""
-    from tourplan.outputs import write_plan
+    from tourplan.io import read_mission, write_plan
     from tourplan.planner import plan
-    from tourplan.readers import read_mission
 
     targets, vehicles, seed, iterations, out = paths
     result = plan(read_mission(targets, vehicles), time_limit=600.0, iterations=iterations,

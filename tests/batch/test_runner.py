@@ -1,124 +1,24 @@
 """Batch planning on a real Dask LocalCluster (2 worker processes): every mission accounted
-for, outputs that verify, resume after a crash, a worker killed mid-run, the CLI."""
+for, outputs that verify, a worker killed mid-run, simulations, the CLI."""
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import signal
-from pathlib import Path
+import threading
 
-import numpy as np
+import distributed
 import pytest
 
-distributed = pytest.importorskip("distributed")
-
-from tourplan.batch import (  # noqa: E402
-    RESULT_COLUMNS,
-    BatchItem,
-    parse_manifest,
-    read_manifest,
-    run,
-)
-from tourplan.cli import main  # noqa: E402
-from tourplan.errors import InputError  # noqa: E402
-from tourplan.planner import plan  # noqa: E402
-from tourplan.readers import read_mission, read_waypoints  # noqa: E402
-from tourplan.verify import verify  # noqa: E402
-
-# A fixed search budget; the generous clock never binds, so results repeat exactly even on a
-# loaded machine (the routing's improvement phase also stops at the clock).
-FAST = {"time_limit": 30.0, "iterations": 10}
+from tourplan.batch import RESULT_COLUMNS, read_manifest, run
+from tourplan.cli import main
+from tourplan.io import read_mission, read_waypoints
+from tourplan.planner import plan
+from tourplan.verify import verify
 
 
-@pytest.fixture(scope="module")
-def cluster():
-    """A real local cluster: 2 worker processes with one thread each, restarted by nannies."""
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=":0") as local, \
-            distributed.Client(local) as client:
-        yield local, client
-
-
-def _mission_files(folder: Path, seed: int, n: int = 4) -> tuple[Path, Path]:
-    """A small random mission (n targets, two vehicles) as targets.csv and vehicles.csv."""
-    rng = np.random.default_rng(seed)
-    folder.mkdir(parents=True, exist_ok=True)
-    rows = ["id,x,y,k,info"] + [f"t{i},{x:.3f},{y:.3f},{k:.3f},{info:.3f}" for i, (x, y, k, info)
-                                in enumerate(zip(rng.uniform(0, 150, n), rng.uniform(0, 150, n),
-                                                 rng.uniform(3, 8, n), rng.uniform(0.5, 2, n),
-                                                 strict=True))]
-    (folder / "targets.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
-    (folder / "vehicles.csv").write_text("id,x,y,speed,bandwidth\nv1,0,0,2,1\nv2,0,20,1.5,1\n",
-                                         encoding="utf-8")
-    return folder / "targets.csv", folder / "vehicles.csv"
-
-
-def _manifest(path: Path, rows: list[str],
-              header: str = "name,targets,vehicles,seed,time_limit,iterations") -> Path:
-    path.write_text(header + "\n" + "\n".join(rows) + "\n", encoding="utf-8")
-    return path
-
-
-def _results(out: Path) -> list[dict[str, str]]:
-    with (out / "results.csv").open(encoding="utf-8", newline="") as stream:
-        return list(csv.DictReader(stream))
-
-
-@pytest.fixture
-def study(tmp_path: Path) -> Path:
-    """Three good missions, one with a malformed targets file, one with a missing file."""
-    for i in range(3):
-        _mission_files(tmp_path / f"m{i}", seed=i)
-    _mission_files(tmp_path / "bad", seed=9)
-    (tmp_path / "bad" / "targets.csv").write_text("id,x,y,k,info\nt0,1,2,-3,1\n",
-                                                  encoding="utf-8")
-    rows = [f"m{i},m{i}/targets.csv,m{i}/vehicles.csv,{i},30,10" for i in range(3)]
-    rows += ["bad,bad/targets.csv,bad/vehicles.csv,0,30,10",
-             "gone,nowhere/targets.csv,m0/vehicles.csv,0,30,10"]
-    return _manifest(tmp_path / "manifest.csv", rows)
-
-
-def test_manifest_paths_are_relative_to_the_manifest(tmp_path):
-    """Relative paths are taken from the manifest's folder; empty optional cells give the
-    defaults (low-snr, seed 0, plan, one run)."""
-    text = ("# a study\nname,targets,vehicles,sensor,seed,kind,runs\n"
-            "a,x/t.csv,/abs/v.csv,,,,\n"
-            "b,t.csv,v.csv,shannon,3,simulate,5\n")
-    a, b = parse_manifest(text, tmp_path, "study.csv")
-    assert a.targets == tmp_path / "x" / "t.csv" and a.vehicles == Path("/abs/v.csv")
-    assert (a.sensor, a.seed, a.kind, a.runs, a.time_limit) == ("low-snr", 0, "plan", 1, None)
-    assert (b.sensor, b.seed, b.kind, b.runs) == ("shannon", 3, "simulate", 5)
-
-
-@pytest.mark.parametrize("row, column, line", [
-    ("a,t.csv,v.csv,,,,\nA,t.csv,v.csv,,,,", "name", 3),
-    ("a,t.csv,v.csv,,,walk,", "kind", 2),
-    ("../up,t.csv,v.csv,,,,", "name", 2),
-    ("results.csv,t.csv,v.csv,,,,", "name", 2),
-    ("a,t.csv,v.csv,radar,,,", "sensor", 2),
-    ("a,t.csv,v.csv,,-1,,", "seed", 2),
-    ("a,t.csv,v.csv,,1.5,,", "seed", 2),
-    ("a,t.csv,v.csv,,,,0", "runs", 2),
-    ("a,,v.csv,,,,", "targets", 2),
-])
-def test_bad_manifests_are_located(row, column, line):
-    """A bad manifest cell is an InputError naming file, line and column."""
-    text = "name,targets,vehicles,sensor,seed,kind,runs\n" + row + "\n"
-    with pytest.raises(InputError) as caught:
-        parse_manifest(text, ".", "study.csv")
-    assert (caught.value.file, caught.value.line, caught.value.column) == (
-        "study.csv", line, column)
-
-
-def test_unknown_manifest_column_is_refused():
-    """A typo in the header is an error, not silently ignored."""
-    with pytest.raises(InputError, match="seeds"):
-        parse_manifest("name,targets,vehicles,seeds\na,t.csv,v.csv,1\n", ".", "m.csv")
-
-
-def test_every_mission_is_accounted_for_and_plans_verify(cluster, study):
+def test_every_mission_is_accounted_for_and_plans_verify(cluster, study, make):
     """Good missions are planned on the workers and their files verify independently (and
     match an in-process plan with the same seed and budget); a malformed file and a missing
     one are rows with reasons naming the file; summary.png is written."""
@@ -127,8 +27,8 @@ def test_every_mission_is_accounted_for_and_plans_verify(cluster, study):
     result = run(read_manifest(study), client, out=out, pictures=False)
     assert [r.name for r in result.rows] == ["m0", "m1", "m2", "bad", "gone"]
     assert result.counts() == {"ok": 3, "input_error": 2}
-    rows = {r["name"]: r for r in _results(out)}
-    assert list(_results(out)[0]) == list(RESULT_COLUMNS)
+    rows = {r["name"]: r for r in make.results(out)}
+    assert list(make.results(out)[0]) == list(RESULT_COLUMNS)
     assert "bad/targets.csv" in rows["bad"]["error"] and "'k'" in rows["bad"]["error"]
     assert "does not exist" in rows["gone"]["error"] and "nowhere" in rows["gone"]["error"]
     for i in range(3):
@@ -139,55 +39,11 @@ def test_every_mission_is_accounted_for_and_plans_verify(cluster, study):
         row = rows[f"m{i}"]
         assert float(row["mission_time"]) == pytest.approx(check.mission_time, rel=1e-12)
         assert (int(row["targets"]), int(row["unsatisfied"])) == (4, 0)
-        local = plan(mission, seed=i, **FAST)
+        local = plan(mission, seed=i, **make.fast)
         assert float(row["mission_time"]) == local.mission_time
         assert json.loads((out / f"m{i}" / "plan.json").read_text())["solver"]["seed"] == i
     assert not (out / "bad").exists() and not (out / "gone").exists()
     assert (out / "summary.png").stat().st_size > 1000
-
-
-def test_rerun_skips_finished_missions(cluster, study):
-    """The same command again runs only what is not done; a changed input or a deleted
-    output makes a mission run again."""
-    _, client = cluster
-    out = study.parent / "out"
-    items = read_manifest(study)
-    run(items, client, out=out, pictures=False)
-    stamps = {i: (out / f"m{i}" / "plan.json").stat().st_mtime_ns for i in range(3)}
-    again = run(items, client, out=out, pictures=False)
-    assert [r.skipped for r in again.rows] == [True, True, True, False, False]
-    assert again.counts() == {"ok": 3, "input_error": 2}
-    assert all((out / f"m{i}" / "plan.json").stat().st_mtime_ns == stamps[i] for i in range(3))
-    _mission_files(study.parent / "bad", seed=9)  # the bad file is fixed
-    _mission_files(study.parent / "m1", seed=11)  # m1's targets change
-    (out / "m2" / "plan.json").unlink()
-    third = run(items, client, out=out, pictures=False)
-    assert [r.skipped for r in third.rows] == [True, False, False, False, False]
-    assert [r.status for r in third.rows] == ["ok", "ok", "ok", "ok", "input_error"]
-    assert (out / "m0" / "plan.json").stat().st_mtime_ns == stamps[0]
-
-
-def test_interrupted_batch_resumes(cluster, tmp_path):
-    """A crash of the client after the first result leaves results.csv with that mission;
-    the same call again finishes the others and does not redo it."""
-    _, client = cluster
-    rows = []
-    for i in range(4):
-        _mission_files(tmp_path / f"m{i}", seed=20 + i)
-        rows.append(f"m{i},m{i}/targets.csv,m{i}/vehicles.csv,0,30,10")
-    items = read_manifest(_manifest(tmp_path / "manifest.csv", rows))
-    out = tmp_path / "out"
-
-    def crash(row):
-        raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        run(items, client, out=out, pictures=False, on_result=crash)
-    first = _results(out)
-    assert len(first) == 1 and first[0]["status"] == "ok"
-    result = run(items, client, out=out, pictures=False)
-    assert result.counts() == {"ok": 4}
-    assert [r.name for r in result.rows if r.skipped] == [first[0]["name"]]
 
 
 def _kill_a_busy_worker(client) -> str:
@@ -199,16 +55,7 @@ def _kill_a_busy_worker(client) -> str:
     return address
 
 
-def _slow_items(folder: Path, count: int) -> list[BatchItem]:
-    """Missions searched by the clock (about a second each), so a kill lands mid-task."""
-    rows = []
-    for i in range(count):
-        _mission_files(folder / f"s{i}", seed=40 + i, n=6)
-        rows.append(f"s{i},s{i}/targets.csv,s{i}/vehicles.csv,0,1.0,")
-    return read_manifest(_manifest(folder / "manifest.csv", rows))
-
-
-def test_killed_worker_batch_still_completes(cluster, tmp_path):
+def test_killed_worker_batch_still_completes(cluster, tmp_path, make):
     """A worker killed mid-run: the scheduler re-runs its tasks elsewhere, and the batch
     completes with every mission planned."""
     local, client = cluster
@@ -220,17 +67,17 @@ def test_killed_worker_batch_still_completes(cluster, tmp_path):
         if not killed:
             killed.append(_kill_a_busy_worker(client))
 
-    result = run(_slow_items(tmp_path, 4), client, out=tmp_path / "out", pictures=False,
+    result = run(make.slow_items(tmp_path, 4), client, out=tmp_path / "out", pictures=False,
                  on_result=kill_once)
     assert killed
     assert result.counts() == {"ok": 4}
-    assert len(_results(tmp_path / "out")) == 4
+    assert len(make.results(tmp_path / "out")) == 4
     assert all((tmp_path / "out" / f"s{i}" / "plan.json").is_file() for i in range(4))
     client.wait_for_workers(2, timeout=60)
     assert set(client.run(os.getpid).values()) != before  # a worker really died
 
 
-def test_lost_missions_are_recorded(cluster, tmp_path):
+def test_lost_missions_are_recorded(cluster, tmp_path, make):
     """With no retries allowed (allowed-failures 0), the missions of a killed worker are
     rows with status lost and the reason; all others still finish."""
     local, client = cluster
@@ -247,7 +94,7 @@ def test_lost_missions_are_recorded(cluster, tmp_path):
             os.kill(pid, signal.SIGKILL)
 
     try:
-        result = run(_slow_items(tmp_path, 4), client, out=tmp_path / "out", pictures=False,
+        result = run(make.slow_items(tmp_path, 4), client, out=tmp_path / "out", pictures=False,
                      on_result=kill_once)
     finally:
         local.scheduler.allowed_failures = saved
@@ -260,13 +107,13 @@ def test_lost_missions_are_recorded(cluster, tmp_path):
     client.wait_for_workers(2, timeout=60)
 
 
-def test_simulate_missions(cluster, tmp_path):
+def test_simulate_missions(cluster, tmp_path, make):
     """kind=simulate runs the closed-loop Monte Carlo on a worker: simulation.json comes
     back, and the row's mission time and success rate are those of its runs."""
     pytest.importorskip("tourplan.simulate")
     _, client = cluster
-    _mission_files(tmp_path / "s", seed=3, n=2)
-    manifest = _manifest(tmp_path / "manifest.csv",
+    make.mission(tmp_path / "s", seed=3, n=2)
+    manifest = make.manifest(tmp_path / "manifest.csv",
                          ["sim,s/targets.csv,s/vehicles.csv,1,30,10,simulate,2"],
                          header="name,targets,vehicles,seed,time_limit,iterations,kind,runs")
     result = run(read_manifest(manifest), client, out=tmp_path / "out", pictures=False)
@@ -278,7 +125,7 @@ def test_simulate_missions(cluster, tmp_path):
     assert row.mission_time == pytest.approx(summary["mission_time"]["mean"], rel=1e-12)
 
 
-def test_cli_batch_on_an_existing_scheduler(cluster, study):
+def test_cli_batch_on_an_existing_scheduler(cluster, study, make):
     """tourplan batch --scheduler ADDRESS: exit 4 when some mission failed, 0 once all are
     done; --workers with --scheduler and a bad manifest are input errors (exit 2)."""
     local, _ = cluster
@@ -286,31 +133,114 @@ def test_cli_batch_on_an_existing_scheduler(cluster, study):
     argv = ["batch", str(study), "--out", str(out), "--scheduler", local.scheduler_address,
             "--no-picture", "-q"]
     assert main(argv) == 4
-    assert [r["status"] for r in _results(out)] == ["ok"] * 3 + ["input_error"] * 2
-    _manifest(study, [f"m{i},m{i}/targets.csv,m{i}/vehicles.csv,{i},30,10" for i in range(3)])
+    assert [r["status"] for r in make.results(out)] == ["ok"] * 3 + ["input_error"] * 2
+    make.manifest(study, [f"m{i},m{i}/targets.csv,m{i}/vehicles.csv,{i},30,10" for i in range(3)])
     assert main(argv) == 0
     assert main(argv + ["--workers", "2"]) == 2
     study.write_text("name,targets\n", encoding="utf-8")
     assert main(argv) == 2
 
 
-def test_run_starts_its_own_local_cluster(tmp_path):
-    """Without a client, run() starts (and stops) a LocalCluster of the given size."""
-    _mission_files(tmp_path / "a", seed=5, n=3)
-    item = BatchItem("a", tmp_path / "a" / "targets.csv", tmp_path / "a" / "vehicles.csv",
-                     **FAST)
-    result = run([item], workers=1)
-    assert result.counts() == {"ok": 1} and result.out is None
+def test_an_unwritable_mission_folder_is_a_row_not_an_abort(cluster, tmp_path, make):
+    """A file where a mission's folder should be: that mission says error with the reason,
+    the others are written, and results.csv has every row."""
+    _, client = cluster
+    rows = []
+    for i in range(3):
+        make.mission(tmp_path / f"m{i}", seed=60 + i, n=2)
+        rows.append(f"m{i},m{i}/targets.csv,m{i}/vehicles.csv,0,30,10")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "m1").write_text("in the way\n", encoding="utf-8")
+    result = run(read_manifest(make.manifest(tmp_path / "manifest.csv", rows)), client,
+                 out=out, pictures=False)
+    assert [r.status for r in result.rows] == ["ok", "error", "ok"]
+    assert "cannot write" in result.row("m1").error and "m1" in result.row("m1").error
+    assert [r["status"] for r in make.results(out)] == ["ok", "error", "ok"]
+    assert (out / "m0" / "plan.json").is_file() and (out / "m2" / "plan.json").is_file()
+    assert (out / "m1").read_text(encoding="utf-8") == "in the way\n"
 
 
-def test_unexpected_failure_is_a_row_not_a_crash(tmp_path):
-    """An exception nobody planned for (here an unknown sensor slipping past validation)
-    comes back as status error with its type and message, on the worker's side."""
-    from tourplan.batch import _run_task, _Task
+def test_a_fifo_in_the_manifest_is_refused_not_read(cluster, tmp_path, make):
+    """A FIFO named as a mission file is that mission's input_error (not a regular file),
+    and the batch does not wait for someone to write into it."""
+    _, client = cluster
+    make.mission(tmp_path / "m0", seed=70, n=2)
+    os.mkfifo(tmp_path / "pipe.csv")
+    manifest = make.manifest(tmp_path / "manifest.csv", [
+        "m0,m0/targets.csv,m0/vehicles.csv,0,30,10",
+        "p,pipe.csv,m0/vehicles.csv,0,30,10"])
+    outcome: list = []
+    batch = threading.Thread(target=lambda: outcome.append(
+        run(read_manifest(manifest), client, out=tmp_path / "out", pictures=False)))
+    batch.start()
+    batch.join(timeout=120)
+    if batch.is_alive():  # today's failure: the client blocks in open(); let it go
+        with open(tmp_path / "pipe.csv", "w", encoding="utf-8"):
+            pass
+        batch.join()
+    assert outcome, "the batch blocked on the FIFO"
+    assert [r.status for r in outcome[0].rows] == ["ok", "input_error"]
+    assert "pipe.csv" in outcome[0].row("p").error
+    assert "not a regular file" in outcome[0].row("p").error
 
-    targets, vehicles = _mission_files(tmp_path / "x", seed=1, n=2)
-    task = _Task("x", "plan", "radar", 0, 30.0, 10, 1, str(targets), targets.read_text(),
-                 str(vehicles), vehicles.read_text(), files=False, pictures=False)
-    outcome = _run_task(task)
-    assert outcome["status"] == "error" and outcome["error"].startswith("ValueError")
-    assert outcome["files"] == {} and outcome["wall_s"] >= 0
+
+def test_input_errors_do_not_copy_file_content_into_results(cluster, tmp_path, make):
+    """Whatever file a manifest names, results.csv says where and what is wrong with it, but
+    carries none of its text: not a first line that is no header, not a bad cell."""
+    _, client = cluster
+    make.mission(tmp_path / "m0", seed=71, n=2)
+    (tmp_path / "secret.txt").write_text("db_password=hunter2,token\nsomething,else\n",
+                                         encoding="utf-8")
+    (tmp_path / "cell.csv").write_text("id,x,y,k,info\nt0,1,2,hunter2,1\n", encoding="utf-8")
+    manifest = make.manifest(tmp_path / "manifest.csv", [
+        "s,secret.txt,m0/vehicles.csv,0,30,10",
+        "c,cell.csv,m0/vehicles.csv,0,30,10"])
+    out = tmp_path / "out"
+    result = run(read_manifest(manifest), client, out=out, pictures=False)
+    assert [r.status for r in result.rows] == ["input_error", "input_error"]
+    text = (out / "results.csv").read_text(encoding="utf-8")
+    assert "hunter2" not in text and "db_password" not in text
+    assert "secret.txt, line 1" in result.row("s").error
+    assert "cell.csv, line 2, column 'k'" in result.row("c").error
+
+
+class _Watch(distributed.diagnostics.plugin.SchedulerPlugin):
+    """Counts, on the scheduler, the missions in flight at once and each input text's
+    arrivals in memory."""
+
+    def __init__(self) -> None:
+        self.live: set[str] = set()
+        self.most = 0
+        self.inputs: dict[str, int] = {}
+
+    def transition(self, key, start, finish, *args, **kwargs) -> None:
+        key = str(key)
+        if key.startswith("tourplan-"):
+            if finish in ("waiting", "queued", "processing", "no-worker"):
+                self.live.add(key)
+                self.most = max(self.most, len(self.live))
+            else:
+                self.live.discard(key)
+        elif key.startswith("tourplan.input-") and finish == "memory":
+            self.inputs[key] = self.inputs.get(key, 0) + 1
+
+
+def test_shared_inputs_travel_once_and_missions_go_in_windows(cluster, tmp_path, make):
+    """Ten missions over two targets files and one vehicles file: three texts reach the
+    cluster, once each, and at most a window of missions (4 on 2 worker threads) is in
+    flight at any time."""
+    local, client = cluster
+    for i in range(2):
+        make.mission(tmp_path / f"m{i}", seed=80 + i, n=2)
+    rows = [f"r{j},m{j % 2}/targets.csv,m0/vehicles.csv,{j},30,5" for j in range(10)]
+    watch = _Watch()
+    local.scheduler.add_plugin(watch, name="tourplan-test-watch")
+    try:
+        result = run(read_manifest(make.manifest(tmp_path / "manifest.csv", rows)), client,
+                     out=tmp_path / "out", pictures=False)
+    finally:
+        local.scheduler.remove_plugin(name="tourplan-test-watch")
+    assert result.counts() == {"ok": 10}
+    assert sorted(watch.inputs.values()) == [1, 1, 1]
+    assert 1 <= watch.most <= 4

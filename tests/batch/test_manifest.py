@@ -1,0 +1,48 @@
+"""The batch manifest: paths relative to it, defaults, located errors, unknown columns."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tourplan.batch import parse_manifest
+from tourplan.errors import InputError
+
+
+def test_manifest_paths_are_relative_to_the_manifest(tmp_path):
+    """Relative paths are taken from the manifest's folder; empty optional cells give the
+    defaults (low-snr, seed 0, plan, one run)."""
+    text = ("# a study\nname,targets,vehicles,sensor,seed,kind,runs\n"
+            "a,x/t.csv,/abs/v.csv,,,,\n"
+            "b,t.csv,v.csv,shannon,3,simulate,5\n")
+    a, b = parse_manifest(text, tmp_path, "study.csv")
+    assert a.targets == tmp_path / "x" / "t.csv" and a.vehicles == Path("/abs/v.csv")
+    assert (a.sensor, a.seed, a.kind, a.runs, a.time_limit) == ("low-snr", 0, "plan", 1, None)
+    assert (b.sensor, b.seed, b.kind, b.runs) == ("shannon", 3, "simulate", 5)
+
+
+@pytest.mark.parametrize("row, column, line", [
+    ("a,t.csv,v.csv,,,,\nA,t.csv,v.csv,,,,", "name", 3),
+    ("a,t.csv,v.csv,,,walk,", "kind", 2),
+    ("../up,t.csv,v.csv,,,,", "name", 2),
+    ("results.csv,t.csv,v.csv,,,,", "name", 2),
+    ("a,t.csv,v.csv,radar,,,", "sensor", 2),
+    ("a,t.csv,v.csv,,-1,,", "seed", 2),
+    ("a,t.csv,v.csv,,1.5,,", "seed", 2),
+    ("a,t.csv,v.csv,,,,0", "runs", 2),
+    ("a,,v.csv,,,,", "targets", 2),
+])
+def test_bad_manifests_are_located(row, column, line):
+    """A bad manifest cell is an InputError naming file, line and column."""
+    text = "name,targets,vehicles,sensor,seed,kind,runs\n" + row + "\n"
+    with pytest.raises(InputError) as caught:
+        parse_manifest(text, ".", "study.csv")
+    assert (caught.value.file, caught.value.line, caught.value.column) == (
+        "study.csv", line, column)
+
+
+def test_unknown_manifest_column_is_refused():
+    """A typo in the header is an error, not silently ignored."""
+    with pytest.raises(InputError, match="seeds"):
+        parse_manifest("name,targets,vehicles,seeds\na,t.csv,v.csv,1\n", ".", "m.csv")

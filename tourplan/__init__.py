@@ -4,8 +4,8 @@ Implements Klesh, Kabamba and Girard, "Optimal Path Planning for Uncertain Explo
 """
 
 from .errors import InfeasibleError, InputError, SolverError, TourplanError
+from .io import read_mission
 from .mission import Mission, Sensor, Target, Vehicle
-from .readers import read_mission
 from .verify import Verification, verify
 
 __version__ = "0.1.0"

@@ -15,8 +15,8 @@ import numpy as np
 
 from . import __version__
 from .errors import InfeasibleError, InputError, SolverError, TourplanError
+from .io import read_mission, read_waypoints
 from .mission import Sensor
-from .readers import read_mission, read_waypoints
 from .report import plan_summary, verification_table
 from .verify import verify
 
@@ -63,7 +63,7 @@ def _positive_float(text: str) -> float:
 
 
 def _plan_command(args: argparse.Namespace) -> int:
-    from .outputs import write_plan
+    from .io import write_plan
     from .planner import plan, plan_with_confidence
 
     mission = read_mission(args.targets, args.vehicles, args.sensor)
@@ -90,12 +90,14 @@ def _plan_command(args: argparse.Namespace) -> int:
 def _simulate_command(args: argparse.Namespace) -> int:
     from rich.progress import Progress
 
+    from .io import simulation_json, write_simulation
     from .report import table
-    from .simulate import simulate, simulation_json, write_simulation
+    from .simulate import simulate
 
     mission = read_mission(args.targets, args.vehicles, args.sensor)
-    options = dict(runs=args.runs, seed=args.seed, time_limit=args.time_limit,
-                   iterations=args.iterations, dt=args.dt, closed_loop=not args.open_loop,
+    options = dict(runs=args.runs, seed=args.seed, replan_time_limit=args.time_limit,
+                   replan_iterations=args.iterations, dt=args.dt,
+                   closed_loop=not args.open_loop,
                    noise_model=args.noise_model, confidence=args.confidence)
     if args.quiet or args.runs == 1:
         result = simulate(mission, **options)
@@ -170,7 +172,7 @@ def _baseline_settings(args: argparse.Namespace) -> dict:
 
 def _baseline_command(args: argparse.Namespace) -> int:
     from .baseline import solve_baseline, warm_start_plan
-    from .outputs import write_plan
+    from .io import write_plan
     from .report import table
 
     mission = read_mission(args.targets, args.vehicles, args.sensor)
@@ -202,7 +204,7 @@ def _baseline_command(args: argparse.Namespace) -> int:
 
 def _compare_command(args: argparse.Namespace) -> int:
     from .baseline import compare, save_comparison_picture
-    from .outputs import atomic_directory
+    from .io import atomic_directory
     from .report import table
 
     mission = read_mission(args.targets, args.vehicles, args.sensor)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -75,3 +77,26 @@ def test_cli_plan_then_verify_round_trip(tmp_path, capsys):
                  "--vehicles", str(tmp_path / "v.csv"), "--json"])
     assert code == 0 and all(t["satisfied"] for t in json.loads(capsys.readouterr().out)
                              ["targets"])
+
+
+def test_writing_without_a_picture_leaves_matplotlib_alone(tmp_path):
+    """write_plan(picture=False) and write_simulation(pictures=False) do not import
+    matplotlib (so they neither pay for it nor touch a user's backend)."""
+    script = """
+import sys
+from tourplan import Mission, Target, Vehicle
+from tourplan.io import write_plan, write_simulation
+from tourplan.planner import plan
+from tourplan.simulate import default_planner, simulate
+mission = Mission((Target("a", 30.0, 5.0, k=3.0, info=1.0),),
+                  (Vehicle("v", 0.0, 0.0, speed=2.0, bandwidth=1.0),))
+write_plan(plan(mission, time_limit=30.0, iterations=5), sys.argv[1] + "/plan", picture=False)
+write_simulation(simulate(mission, planner=default_planner(iterations=5)),
+                 sys.argv[1] + "/sim", pictures=False)
+print(sorted(m for m in sys.modules if m.split(".")[0] == "matplotlib"))
+"""
+    done = subprocess.run([sys.executable, "-c", script, str(tmp_path)], capture_output=True,
+                          text=True, check=True)
+    assert done.stdout.strip() == "[]"
+    assert (tmp_path / "plan" / "plan.json").is_file()
+    assert (tmp_path / "sim" / "simulation.json").is_file()

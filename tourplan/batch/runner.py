@@ -1,11 +1,13 @@
 """`run`: a batch's missions through a Dask cluster, every one accounted for.
 
-The client reads each distinct input file once (refusing anything but a regular file: a FIFO
-would block it), sends its text to the cluster once as a task of its own, keyed by its hash,
-however many missions share it, and submits the missions in a bounded window (a few per worker
-thread), so that neither the client nor the scheduler holds the whole batch at once. A text is
-released when the last mission using it is done. A worker lost with a text on it costs
-nothing: the scheduler re-runs the task that holds it.
+The client reads each distinct input file (refusing anything but a regular file: a FIFO would
+block it) and sends its text to the cluster once, as a task of its own, however many missions
+share it (the client's cache is keyed by the text's SHA-256, so equal files at two paths go
+once too); it submits the missions in a bounded window (a few per worker thread), so that
+neither the client nor the scheduler holds the whole batch at once. A text is released when
+the last mission in flight that uses it is done. A worker lost with a text in its memory costs
+nothing (the scheduler runs the task that holds it again); one lost while it computed that
+task makes the missions waiting for it go again.
 """
 
 from __future__ import annotations
@@ -50,13 +52,14 @@ def _text_of(text: str) -> str:
 
 class _Inputs:
     """The batch's input files: each read once for its hash (to decide what is done), then
-    once more when the first mission that needs it is submitted, and sent to the cluster as
-    one task keyed by that hash, released after the last mission using it."""
+    again when a mission needs it and the cluster does not hold it (the first time, or after
+    it was released), and sent as one task per distinct text."""
 
     def __init__(self) -> None:
-        self.digests: dict[Path, str] = {}
-        self.futures: dict[str, Future] = {}
-        self.users: dict[str, int] = {}
+        self.digests: dict[Path, str] = {}  # what each file held when the batch began
+        self.futures: dict[str, Future] = {}  # the texts the cluster holds, by hash
+        self.users: dict[str, int] = {}  # missions in flight per text
+        self.sent: dict[Path, str] = {}  # which text a file gave when last read
 
     def digest(self, path: Path) -> str:
         if path not in self.digests:
@@ -67,12 +70,14 @@ class _Inputs:
     def future(self, client: Client, path: Path) -> tuple[Future, str]:
         """The cluster's copy of the file's text, and that text's hash (read again here: a
         file changed since `digest` is run as it is now)."""
-        text = read_text(path, regular_only=True)
-        digest = hashlib.sha256(text.encode("utf-8")).hexdigest()
+        digest = self.sent.get(path)
         if digest not in self.futures:
-            self.futures[digest] = client.submit(
-                _text_of, text, key=f"tourplan.input-{digest[:16]}-{uuid.uuid4().hex}",
-                pure=False)
+            text = read_text(path, regular_only=True)
+            digest = self.sent[path] = hashlib.sha256(text.encode("utf-8")).hexdigest()
+            if digest not in self.futures:
+                self.futures[digest] = client.submit(
+                    _text_of, text, key=f"tourplan.input-{digest[:16]}-{uuid.uuid4().hex}",
+                    pure=False)
         self.users[digest] = self.users.get(digest, 0) + 1
         return self.futures[digest], digest
 

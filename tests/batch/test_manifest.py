@@ -46,3 +46,25 @@ def test_unknown_manifest_column_is_refused():
     """A typo in the header is an error, not silently ignored."""
     with pytest.raises(InputError, match="seeds"):
         parse_manifest("name,targets,vehicles,seeds\na,t.csv,v.csv,1\n", ".", "m.csv")
+
+
+@pytest.mark.parametrize("row, column", [
+    ("s,t.csv,v.csv,simulate,5,,", "time_limit"),
+    ("s,t.csv,v.csv,simulate,,20,", "iterations"),
+    ("p,t.csv,v.csv,plan,,,3", "replan_time_limit"),
+])
+def test_budgets_say_whose_they_are(row, column):
+    """time_limit/iterations are a plan's whole budget; a simulation gives the budget of
+    each re-plan (replan_*), and a column of the other kind is a located error."""
+    text = "name,targets,vehicles,kind,time_limit,iterations,replan_time_limit\n" + row + "\n"
+    with pytest.raises(InputError) as caught:
+        parse_manifest(text, ".", "study.csv")
+    assert (caught.value.line, caught.value.column) == (2, column)
+
+
+def test_a_simulation_row_takes_replan_budgets():
+    """replan_time_limit and replan_iterations of a simulate row are read as given."""
+    (item,) = parse_manifest("name,targets,vehicles,kind,replan_time_limit,replan_iterations\n"
+                             "s,t.csv,v.csv,simulate,1.5,40\n", ".", "study.csv")
+    assert (item.replan_time_limit, item.replan_iterations) == (1.5, 40)
+    assert (item.time_limit, item.iterations) == (None, None)

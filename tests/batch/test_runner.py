@@ -115,7 +115,8 @@ def test_simulate_missions(cluster, tmp_path, make):
     make.mission(tmp_path / "s", seed=3, n=2)
     manifest = make.manifest(tmp_path / "manifest.csv",
                          ["sim,s/targets.csv,s/vehicles.csv,1,30,10,simulate,2"],
-                         header="name,targets,vehicles,seed,time_limit,iterations,kind,runs")
+                         header="name,targets,vehicles,seed,replan_time_limit,replan_iterations,"
+                                "kind,runs")
     result = run(read_manifest(manifest), client, out=tmp_path / "out", pictures=False)
     row = result.row("sim")
     assert row.status == "ok", row.error

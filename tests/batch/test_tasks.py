@@ -14,7 +14,7 @@ def test_unexpected_failure_is_a_row_not_a_crash(tmp_path, make):
     """An exception nobody planned for (here an unknown sensor slipping past validation)
     comes back as status error with its type and message, on the worker's side."""
     targets, vehicles = make.mission(tmp_path / "x", seed=1, n=2)
-    task = Task("x", "plan", "radar", 0, 30.0, 10, 1, str(targets), str(vehicles),
+    task = Task("x", "plan", "radar", 0, 30.0, 10, 1, None, None, str(targets), str(vehicles),
                 files=False, pictures=False)
     outcome = run_task(task, targets.read_text(), vehicles.read_text())
     assert outcome["status"] == "error" and outcome["error"].startswith("ValueError")

@@ -1,10 +1,10 @@
 """Many missions at once on a Dask cluster: studies, parameter sweeps, Monte Carlo campaigns.
 
 A manifest (CSV: `name,targets,vehicles` and optional `sensor,seed,time_limit,kind,iterations,
-runs`; `manifest`) lists the missions; each becomes one Dask task (`tasks`) that plans
-(`kind=plan`) or simulates (`kind=simulate`) it. Without a client, a `distributed.LocalCluster`
-is started on this machine's cores; with one (or a scheduler address in the CLI), an existing
-cluster is used (`cluster`).
+runs,replan_time_limit,replan_iterations`; `manifest`) lists the missions; each becomes one
+Dask task (`tasks`) that plans (`kind=plan`) or simulates (`kind=simulate`) it. Without a
+client, a `distributed.LocalCluster` is started on this machine's cores; with one (or a
+scheduler address in the CLI), an existing cluster is used (`cluster`).
 
 What travels: the client reads the missions' CSV files and ships each distinct text once; the
 worker parses, plans and writes the output files into a private temporary folder, and sends
@@ -23,6 +23,8 @@ settings are unchanged and whose output files are all intact is skipped (`resume
 
 from .cluster import connect
 from .manifest import (
+    DEFAULT_REPLAN_ITERATIONS,
+    DEFAULT_REPLAN_TIME_LIMIT,
     DEFAULT_TIME_LIMIT,
     KINDS,
     MANIFEST_COLUMNS,
@@ -39,6 +41,8 @@ __all__ = [
     "RESULT_COLUMNS",
     "MANIFEST_COLUMNS",
     "DEFAULT_TIME_LIMIT",
+    "DEFAULT_REPLAN_TIME_LIMIT",
+    "DEFAULT_REPLAN_ITERATIONS",
     "BatchItem",
     "BatchRow",
     "BatchResult",

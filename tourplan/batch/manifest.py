@@ -1,6 +1,9 @@
 """The batch manifest: one row a mission (`name,targets,vehicles` and optional `sensor,seed,
-time_limit,kind,iterations,runs`), read with the same CSV core and located errors as the
-mission files."""
+time_limit,kind,iterations,runs,replan_time_limit,replan_iterations`), read with the same CSV
+core and located errors as the mission files.
+
+time_limit and iterations are a plan's whole budget, as for `tourplan plan`; a simulation has
+none, only the budget of each of its (re-)plans, replan_time_limit and replan_iterations."""
 
 from __future__ import annotations
 
@@ -12,17 +15,18 @@ from ..errors import InputError
 from ..io import Cells, read_text, records
 from ..mission import Sensor
 
-__all__ = ["KINDS", "MANIFEST_COLUMNS", "DEFAULT_TIME_LIMIT", "BatchItem", "parse_manifest",
-           "read_manifest"]
+__all__ = ["KINDS", "MANIFEST_COLUMNS", "DEFAULT_TIME_LIMIT", "DEFAULT_REPLAN_TIME_LIMIT",
+           "DEFAULT_REPLAN_ITERATIONS", "BatchItem", "parse_manifest", "read_manifest"]
 
 KINDS = ("plan", "simulate")
 MANIFEST_COLUMNS = ("name", "targets", "vehicles", "sensor", "seed", "time_limit", "kind",
-                    "iterations", "runs")
+                    "iterations", "runs", "replan_time_limit", "replan_iterations")
 MANIFEST_REQUIRED = ("name", "targets", "vehicles")
-# Search budget of a mission where neither the manifest nor the caller gives one: the plan
-# command's (seconds of the whole plan) for a plan; for a simulation, that of each of its
-# (re-)plans, as the simulate command's replan budget.
-DEFAULT_TIME_LIMIT = {"plan": 10.0, "simulate": 2.0}
+# Budgets where neither the manifest nor the caller gives one: the plan command's for a plan
+# (seconds of the whole plan), the simulate command's for each (re-)plan of a simulation.
+DEFAULT_TIME_LIMIT = 10.0
+DEFAULT_REPLAN_TIME_LIMIT = 2.0
+DEFAULT_REPLAN_ITERATIONS = 200
 # A name becomes a folder under DIR: plain, portable, and not one of the batch's own files.
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,127}")
 _RESERVED = {"results.csv", "summary.png"}
@@ -30,8 +34,9 @@ _RESERVED = {"results.csv", "summary.png"}
 
 @dataclass(frozen=True)
 class BatchItem:
-    """One mission of a batch. time_limit/iterations None: the run's (or the kind's) default;
-    for kind=simulate they are the budget of each (re-)plan."""
+    """One mission of a batch. A plan's budget is time_limit/iterations, a simulation's that
+    of each (re-)plan, replan_time_limit/replan_iterations; None: the run's (or the
+    default)."""
 
     name: str
     targets: Path
@@ -42,6 +47,8 @@ class BatchItem:
     kind: str = "plan"
     iterations: int | None = None
     runs: int = 1
+    replan_time_limit: float | None = None
+    replan_iterations: int | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _NAME.fullmatch(self.name) or \
@@ -59,12 +66,24 @@ class BatchItem:
         except ValueError:
             raise InputError(f"sensor must be one of {', '.join(s.value for s in Sensor)}, "
                              f"got {self.sensor!r}", column="sensor") from None
-        if self.time_limit is not None and not self.time_limit > 0:
-            raise InputError(f"time_limit must be > 0, got {self.time_limit!r}",
-                             column="time_limit")
-        if self.iterations is not None and self.iterations < 1:
-            raise InputError(f"iterations must be >= 1, got {self.iterations!r}",
-                             column="iterations")
+        for column in ("time_limit", "replan_time_limit"):
+            value = getattr(self, column)
+            if value is not None and not value > 0:
+                raise InputError(f"{column} must be > 0, got {value!r}", column=column)
+        for column in ("iterations", "replan_iterations"):
+            value = getattr(self, column)
+            if value is not None and value < 1:
+                raise InputError(f"{column} must be >= 1, got {value!r}", column=column)
+        if self.kind == "simulate":
+            for column in ("time_limit", "iterations"):
+                if getattr(self, column) is not None:
+                    raise InputError(f"a simulation has no {column} of its own: give the "
+                                     f"budget of each re-plan, replan_{column}", column=column)
+        else:
+            for column in ("replan_time_limit", "replan_iterations"):
+                if getattr(self, column) is not None:
+                    raise InputError(f"{column} is for kind=simulate; a plan's budget is "
+                                     f"{column.removeprefix('replan_')}", column=column)
         if self.runs < 1:
             raise InputError(f"runs must be >= 1, got {self.runs!r}", column="runs")
         if self.seed < 0:
@@ -84,8 +103,9 @@ def parse_manifest(text: str, base: str | Path, file: str = "<manifest>") -> lis
         for column in MANIFEST_REQUIRED:
             if not values.get(column):
                 raise cells.error("empty value (required)", column)
-        time_limit = cells.number("time_limit", optional=True, check=lambda v: v > 0,
-                                  rule="> 0")
+        seconds = {column: cells.number(column, optional=True, check=lambda v: v > 0,
+                                        rule="> 0")
+                   for column in ("time_limit", "replan_time_limit")}
         try:
             item = BatchItem(
                 values["name"],
@@ -93,10 +113,11 @@ def parse_manifest(text: str, base: str | Path, file: str = "<manifest>") -> lis
                 base / Path(values["vehicles"]).expanduser(),
                 sensor=values.get("sensor") or Sensor.LOW_SNR.value,
                 seed=cells.whole("seed", low=0) or 0,
-                time_limit=time_limit,
                 kind=values.get("kind") or "plan",
                 iterations=cells.whole("iterations", low=1),
                 runs=cells.whole("runs", low=1) or 1,
+                replan_iterations=cells.whole("replan_iterations", low=1),
+                **seconds,
             )
         except InputError as error:
             raise error.located(file=file, line=row.line) from None

@@ -26,7 +26,12 @@ from distributed import CancelledError, Client, Future, KilledWorker, as_complet
 from ..errors import InputError
 from ..io import atomic_directory, read_text
 from .cluster import check_cluster_options, connect
-from .manifest import DEFAULT_TIME_LIMIT, BatchItem
+from .manifest import (
+    DEFAULT_REPLAN_ITERATIONS,
+    DEFAULT_REPLAN_TIME_LIMIT,
+    DEFAULT_TIME_LIMIT,
+    BatchItem,
+)
 from .results import BatchResult, BatchRow, results_csv
 from .resume import finished, read_previous, write_outputs
 from .tasks import Task, fingerprint, input_reason, run_task
@@ -108,8 +113,8 @@ class _Inputs:
 
 def run(items: Iterable[BatchItem], client: Client | None = None, *,
         out: str | Path | None = None, scheduler: str | None = None,
-        workers: int | None = None, time_limit: float | None = None, pictures: bool = True,
-        resume: bool = True,
+        workers: int | None = None, time_limit: float | None = None,
+        replan_time_limit: float | None = None, pictures: bool = True, resume: bool = True,
         on_result: Callable[[BatchRow], None] | None = None) -> BatchResult:
     """Plan/simulate every item on the cluster of `client` (or, without one, that of the
     scheduler at `scheduler`, or a LocalCluster of `workers` processes: see `connect`; none
@@ -118,8 +123,10 @@ def run(items: Iterable[BatchItem], client: Client | None = None, *,
     With `out`, each mission's files go to `out/<name>/`, and `out/results.csv` and
     `out/summary.png` are written; with `resume`, missions already finished there with the
     same inputs and settings and intact output files are skipped (their rows kept).
-    time_limit is the search budget of items that give none (default: DEFAULT_TIME_LIMIT of
-    their kind; for a simulation, that of each re-plan). `on_result(row)` is called on the
+    time_limit is the budget of plans that give none (default DEFAULT_TIME_LIMIT),
+    replan_time_limit that of each re-plan of simulations that give none (default
+    DEFAULT_REPLAN_TIME_LIMIT; DEFAULT_REPLAN_ITERATIONS where a simulation gives no
+    replan_iterations). `on_result(row)` is called on the
     client as each row is known, skipped ones included (for a progress bar).
     """
     items = list(items)
@@ -127,8 +134,9 @@ def run(items: Iterable[BatchItem], client: Client | None = None, *,
     names = [item.name.casefold() for item in items]
     if len(set(names)) != len(names):
         raise InputError("batch item names must be unique (ignoring case)", column="name")
-    if time_limit is not None and not time_limit > 0:
-        raise InputError(f"time_limit must be > 0, got {time_limit!r}", column="time_limit")
+    for column, value in (("time_limit", time_limit), ("replan_time_limit", replan_time_limit)):
+        if value is not None and not value > 0:
+            raise InputError(f"{column} must be > 0, got {value!r}", column=column)
     out_dir = None if out is None else Path(out)
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -144,10 +152,8 @@ def run(items: Iterable[BatchItem], client: Client | None = None, *,
 
     queue: list[tuple[BatchItem, Task]] = []
     for item in items:
-        task = Task(item.name, item.kind, item.sensor, item.seed,
-                    item.time_limit or time_limit or DEFAULT_TIME_LIMIT[item.kind],
-                    item.iterations, item.runs, str(item.targets), str(item.vehicles),
-                    files=out_dir is not None, pictures=pictures)
+        task = _task(item, time_limit=time_limit, replan_time_limit=replan_time_limit,
+                     files=out_dir is not None, pictures=pictures)
         try:
             digest = fingerprint(task, inputs.digest(item.targets), inputs.digest(item.vehicles))
         except InputError as error:
@@ -236,9 +242,26 @@ def run(items: Iterable[BatchItem], client: Client | None = None, *,
                 with contextlib.suppress(Exception):  # the cluster may be gone already
                     client.cancel(list(pending))
     settings = {"missions": len(items), "ran": len(queue), "time_limit": time_limit,
+                "replan_time_limit": replan_time_limit,
                 "wall_s": time.perf_counter() - started}
     ordered = tuple(rows[i.name] for i in items if i.name in rows)
     return BatchResult(ordered, out_dir, settings)
+
+
+def _task(item: BatchItem, *, time_limit: float | None, replan_time_limit: float | None,
+          files: bool, pictures: bool) -> Task:
+    """An item's task, with the defaults of its kind filled in."""
+    plan = item.kind == "plan"
+    return Task(
+        item.name, item.kind, item.sensor, item.seed,
+        time_limit=(item.time_limit or time_limit or DEFAULT_TIME_LIMIT) if plan else None,
+        iterations=item.iterations if plan else None, runs=item.runs,
+        replan_time_limit=None if plan else (item.replan_time_limit or replan_time_limit
+                                             or DEFAULT_REPLAN_TIME_LIMIT),
+        replan_iterations=None if plan else (item.replan_iterations
+                                             or DEFAULT_REPLAN_ITERATIONS),
+        targets_file=str(item.targets), vehicles_file=str(item.vehicles), files=files,
+        pictures=pictures)
 
 
 def _written(row: BatchRow, folder: Path, files: dict[str, bytes]) -> BatchRow:

@@ -21,8 +21,6 @@ __all__ = ["Task", "fingerprint", "input_reason", "run_task"]
 
 log = logging.getLogger("tourplan")
 
-# Search budget of each (re-)plan of a simulation when the manifest gives none (as simulate's).
-_SIMULATE_ITERATIONS = 200
 # Text quoted in a problem ('abc' is not a number): a cell of the file, never written out.
 _QUOTED = re.compile(r"'(?:[^'\\]|\\.)*'|\"(?:[^\"\\]|\\.)*\"")
 _COLUMNS = frozenset(TARGET_COLUMNS + VEHICLE_COLUMNS)
@@ -31,16 +29,18 @@ _COLUMNS = frozenset(TARGET_COLUMNS + VEHICLE_COLUMNS)
 @dataclass(frozen=True)
 class Task:
     """A mission's settings as they travel to a worker (its files' text travels apart, sent
-    once however many missions share a file). For kind=simulate, time_limit and iterations
-    are the budget of each (re-)plan."""
+    once however many missions share a file). A plan's budget is time_limit/iterations, a
+    simulation's that of each (re-)plan (the others are None)."""
 
     name: str
     kind: str
     sensor: str
     seed: int
-    time_limit: float
+    time_limit: float | None
     iterations: int | None
     runs: int
+    replan_time_limit: float | None
+    replan_iterations: int | None
     targets_file: str
     vehicles_file: str
     files: bool  # send the output files back
@@ -51,7 +51,8 @@ def fingerprint(task: Task, targets_sha256: str, vehicles_sha256: str) -> str:
     """Hash of everything that decides a mission's result: its settings and its inputs'
     contents (by their SHA-256)."""
     content = json.dumps([task.kind, task.sensor, task.seed, task.time_limit, task.iterations,
-                          task.runs, targets_sha256, vehicles_sha256])
+                          task.runs, task.replan_time_limit, task.replan_iterations,
+                          targets_sha256, vehicles_sha256])
     return hashlib.sha256(content.encode("utf-8")).hexdigest()[:16]
 
 
@@ -116,9 +117,9 @@ def _simulate_into(mission: Mission, task: Task, folder: Path, outcome: dict) ->
     from ..io import write_simulation
     from ..simulate import simulate
 
-    iterations = task.iterations if task.iterations is not None else _SIMULATE_ITERATIONS
     result = simulate(mission, runs=task.runs, seed=task.seed,
-                      replan_time_limit=task.time_limit, replan_iterations=iterations)
+                      replan_time_limit=task.replan_time_limit,
+                      replan_iterations=task.replan_iterations)
     outcome["mission_time"] = float(result.mission_times.mean())
     outcome["unsatisfied"] = int((~result.runs[0].verification.satisfied).sum())
     outcome["success_rate"] = float(result.success_rate)

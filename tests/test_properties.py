@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 from tourplan import Mission, Sensor, Target, Vehicle
 from tourplan.errors import InfeasibleError
-from tourplan.outputs import waypoints_csv
+from tourplan.io import waypoints_csv
 from tourplan.planner import plan
 
 from .support import check_plan

@@ -22,8 +22,8 @@ __version__ = "0.1.0"
 _LAZY = {
     "Mission": "mission", "Sensor": "mission", "Target": "mission", "Vehicle": "mission",
     "Verification": "verification", "verify": "verification",
-    "read_mission": "readers",
-    "write_plan": "outputs",
+    "read_mission": "io",
+    "write_plan": "io",
     "Plan": "tours", "Tour": "tours",
     "plan": "planner", "plan_with_confidence": "planner", "PlannerParams": "planner",
     "PlanCallbacks": "planner",
@@ -36,10 +36,9 @@ __all__ = ["TourplanError", "InputError", "InfeasibleError", "SolverError", "__v
            "PlanCallbacks", "Stop"]
 
 if TYPE_CHECKING:
+    from .io import read_mission, write_plan
     from .mission import Mission, Sensor, Target, Vehicle
-    from .outputs import write_plan
     from .planner import PlanCallbacks, PlannerParams, plan, plan_with_confidence
-    from .readers import read_mission
     from .stop import Stop
     from .tours import Plan, Tour
     from .verification import Verification, verify

@@ -46,7 +46,7 @@ def test_save_plan_picture_writes_a_png(tmp_path):
 def test_importing_and_drawing_leave_the_backend_alone():
     """A process that chose its backend keeps it through import, plot and save."""
     code = ("import matplotlib; matplotlib.use('svg'); import tourplan.plotting, tourplan; "
-            "from tourplan.outputs import write_plan; print(matplotlib.get_backend())")
+            "from tourplan.io import write_plan; print(matplotlib.get_backend())")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120, check=True)
     assert done.stdout.strip() == "svg"

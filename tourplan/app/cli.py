@@ -47,7 +47,7 @@ def _mission_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _verify_command(args: argparse.Namespace) -> int:
-    from ..readers import read_mission, read_waypoints
+    from ..io import read_mission, read_waypoints
     from ..verification import verify
 
     mission = read_mission(args.targets, args.vehicles, args.sensor)
@@ -87,9 +87,8 @@ def _positive_float(text: str) -> float:
 def _plan_command(args: argparse.Namespace) -> int:
     from contextlib import nullcontext
 
-    from ..outputs import write_plan
+    from ..io import read_mission, write_plan
     from ..planner import PlannerParams, plan, plan_with_confidence
-    from ..readers import read_mission
     from .progress import PlanProgress
 
     _check_output_folder(args.out)
@@ -119,14 +118,15 @@ def _plan_command(args: argparse.Namespace) -> int:
 def _simulate_command(args: argparse.Namespace) -> int:
     from rich.progress import Progress
 
-    from ..readers import read_mission
-    from ..simulate import simulate, simulation_json, write_simulation
+    from ..io import read_mission, simulation_json, write_simulation
+    from ..simulate import simulate
     from .summary import table
 
     _check_output_folder(args.out)
     mission = read_mission(args.targets, args.vehicles, args.sensor)
-    options = dict(runs=args.runs, seed=args.seed, time_limit=args.time_limit,
-                   iterations=args.iterations, dt=args.dt, closed_loop=not args.open_loop,
+    options = dict(runs=args.runs, seed=args.seed, replan_time_limit=args.replan_time_limit,
+                   replan_iterations=args.replan_iterations, dt=args.dt,
+                   closed_loop=not args.open_loop,
                    noise_model=args.noise_model, confidence=args.confidence)
     if args.quiet or args.runs == 1:
         result = simulate(mission, **options)
@@ -169,7 +169,8 @@ def _batch_command(args: argparse.Namespace) -> int:
     _check_output_folder(args.out)
     items = read_manifest(args.manifest)
     options = dict(out=args.out, scheduler=args.scheduler, workers=args.workers,
-                   time_limit=args.time_limit, pictures=not args.no_picture)
+                   time_limit=args.time_limit, replan_time_limit=args.replan_time_limit,
+                   pictures=not args.no_picture)
     try:
         if args.quiet:
             result = run(items, **options)
@@ -215,8 +216,7 @@ def _baseline_command(args: argparse.Namespace) -> int:
     import time
 
     from ..baseline import solve_baseline, warm_start_plan
-    from ..outputs import write_plan
-    from ..readers import read_mission
+    from ..io import read_mission, write_plan
     from .summary import table
 
     started = time.perf_counter()
@@ -254,9 +254,8 @@ def _compare_command(args: argparse.Namespace) -> int:
     import time
 
     from ..baseline import compare
-    from ..outputs import atomic_directory
+    from ..io import atomic_directory, read_mission
     from ..plotting import save_comparison_picture
-    from ..readers import read_mission
     from .summary import table
 
     started = time.perf_counter()
@@ -373,9 +372,9 @@ def build_parser() -> argparse.ArgumentParser:
     simulate_parser.add_argument("--dt", type=_positive_float, default=None,
                                  help="simulation step in seconds (default: a quarter of the "
                                  "smallest approach radius over the top speed)")
-    simulate_parser.add_argument("--time-limit", type=_positive_float, default=2.0,
-                                 help="time limit of each (re-)plan in seconds (default 2)")
-    simulate_parser.add_argument("--iterations", type=int, default=200,
+    simulate_parser.add_argument("--replan-time-limit", type=_positive_float, default=2.0,
+                                 help="seconds for each (re-)plan (default 2)")
+    simulate_parser.add_argument("--replan-iterations", type=int, default=200,
                                  help="search budget of each (re-)plan (default 200; keeps "
                                  "a seed reproducible)")
     simulate_parser.add_argument("--no-picture", action="store_true", help="skip the plots")
@@ -387,7 +386,8 @@ def build_parser() -> argparse.ArgumentParser:
     batch_parser = commands.add_parser(
         "batch", help="plan or simulate many missions on a Dask cluster (local by default)")
     batch_parser.add_argument("manifest", help="CSV: name,targets,vehicles[,sensor,seed,"
-                              "time_limit,kind,iterations,runs]; paths relative to it")
+                              "time_limit,kind,iterations,runs,replan_time_limit,"
+                              "replan_iterations]; paths relative to it")
     batch_parser.add_argument("--out", required=True, help="output folder (results.csv, "
                               "summary.png, one folder per mission)")
     batch_parser.add_argument("--scheduler", default=None,
@@ -397,8 +397,11 @@ def build_parser() -> argparse.ArgumentParser:
                               help="worker processes of the local cluster (default: one per "
                               "core)")
     batch_parser.add_argument("--time-limit", type=_positive_float, default=None,
-                              help="search time in seconds of missions whose row gives none "
-                              "(default 10 for plan, 2 per re-plan for simulate)")
+                              help="seconds for each plan mission whose row gives none "
+                              "(default 10)")
+    batch_parser.add_argument("--replan-time-limit", type=_positive_float, default=None,
+                              help="seconds for each re-plan of simulate missions whose row "
+                              "gives none (default 2)")
     batch_parser.add_argument("--no-picture", action="store_true",
                               help="skip each mission's pictures (summary.png is made)")
     batch_parser.add_argument("-q", "--quiet", action="store_true",

@@ -42,7 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-reference", action="store_true",
                         help="skip the plain OR-Tools runs in tsp and mtsp")
     parser.add_argument("--routing-commit", default=None,
-                        help="use tourplan/routing.py as of this git commit (before/after)")
+                        help="use tourplan's routing as of this git commit (before/after)")
     parser.add_argument("--label", default=None,
                         help="store as SUITE@LABEL (e.g. before) instead of SUITE")
     parser.add_argument("--out", type=Path, default=HERE,

@@ -23,6 +23,7 @@ __all__ = [
     "parse_hehao",
     "parse_cetsp_csv",
     "read_best_known",
+    "mtsp_references",
     "nint_matrix",
     "euclid_matrix",
     "tsp_instance",
@@ -109,6 +110,28 @@ def read_best_known(family: str) -> list[BestKnown]:
         return [BestKnown(r["instance"], int(r["m"]), float(r["best_known"]), r["source"],
                           r.get("status", ""), r.get("file", ""))
                 for r in csv.DictReader(handle)]
+
+
+def mtsp_references() -> list[BestKnown]:
+    """The min-max mTSP rows of `mtsp/best_known.csv` (instances, files), each with the value
+    of LKH-3's tour from `mtsp/lkh3/best_known.csv` wherever that has the (instance, m): the
+    strongest published tours, re-evaluated with real-valued distances (data README, 4)."""
+    older = read_best_known("mtsp")
+    path = data_dir() / "mtsp" / "lkh3" / "best_known.csv"
+    if not path.exists():
+        return older
+    with path.open(newline="", encoding="utf-8") as handle:
+        lkh3 = {(r["instance"].lower(), int(r["m"])): r for r in csv.DictReader(handle)}
+    rows = []
+    for entry in older:
+        best = lkh3.get((entry.instance.lower(), entry.m))
+        if best is not None:
+            entry = BestKnown(entry.instance, entry.m, float(best["lkh3_longest_tour"]),
+                              f"LKH-3 min-max tour mtsp/lkh3/{best['tour_file']} "
+                              "(Helsgaun 2017), re-evaluated with real-valued distances",
+                              "published tour, verified", entry.file)
+        rows.append(entry)
+    return rows
 
 
 def euclid_matrix(points: np.ndarray) -> np.ndarray:

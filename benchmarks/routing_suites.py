@@ -9,9 +9,13 @@ geometrically.
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
+import inspect
+import io
 import subprocess
 import sys
+import tarfile
 import tempfile
 import time
 from collections.abc import Callable
@@ -27,6 +31,7 @@ from .instances import (
     cetsp_instance,
     euclid_matrix,
     mtsp_instance,
+    mtsp_references,
     nint_matrix,
     read_best_known,
     tsp_instance,
@@ -53,30 +58,70 @@ CETSP_DEFAULT = ["bubbles1", "bubbles2", "bubbles3", "bubbles4", "bubbles5", "ch
 
 
 def routing_module(commit: str | None) -> ModuleType:
-    """tourplan.routing as it is now, or as it was at a git commit (for before/after rows)."""
+    """tourplan.routing as it is now, or as it was at a git commit (for before/after rows).
+
+    The commit's whole `tourplan/` is extracted to a temporary folder and imported under a
+    package name of its own, so a one-file `routing.py` and the `routing/` package load alike
+    (with their own relative imports) beside the current tourplan."""
     if commit is None:
         return current_routing
     repo = Path(__file__).resolve().parents[1]
-    source = subprocess.run(["git", "show", f"{commit}:tourplan/routing.py"], cwd=repo,
-                            check=True, capture_output=True, text=True).stdout
+    sha = subprocess.run(["git", "rev-parse", "--short", commit], cwd=repo, check=True,
+                         capture_output=True, text=True).stdout.strip()
+    name = f"tourplan_{sha}"
+    if f"{name}.routing" in sys.modules:
+        return sys.modules[f"{name}.routing"]
+    archive = subprocess.run(["git", "archive", "--format=tar", sha, "tourplan"], cwd=repo,
+                             check=True, capture_output=True).stdout
     folder = Path(tempfile.mkdtemp(prefix="tourplan-routing-"))
-    path = folder / f"routing_{commit}.py"
-    path.write_text(source)
-    spec = importlib.util.spec_from_file_location(f"tourplan_routing_{commit}", path)
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(folder, filter="data")
+    package = folder / "tourplan"
+    spec = importlib.util.spec_from_file_location(name, package / "__init__.py",
+                                                  submodule_search_locations=[str(package)])
     module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
-    sys.modules[spec.name] = module  # type: ignore[union-attr]
+    sys.modules[name] = module
     spec.loader.exec_module(module)  # type: ignore[union-attr]
-    return module
+    return importlib.import_module(f"{name}.routing")
+
+
+def _stop(module: ModuleType, *, seconds: float | None = None,
+          iterations: int | None = None) -> object:
+    """A Stop of the routing module's own tourplan (its sibling module `stop`)."""
+    package = module.__name__.rpartition(".")[0]
+    return importlib.import_module(f"{package}.stop").Stop(seconds=seconds, iterations=iterations)
+
+
+def _takes_stop(function: Callable) -> bool:
+    """Whether a routing entry point has the Stop API (else time_limit / iterations)."""
+    return "stop" in inspect.signature(function).parameters
+
+
+def _solve(module: ModuleType, problem: object, *, seconds: float | None = None,
+           iterations: int | None = None, seed: int = 0) -> object:
+    """`solve_routing` of either API on one budget."""
+    if _takes_stop(module.solve_routing):
+        return module.solve_routing(problem, stop=_stop(module, seconds=seconds,
+                                                        iterations=iterations), seed=seed)
+    budget = {"iterations": iterations} if iterations is not None else {}
+    if seconds is not None:
+        budget["time_limit"] = seconds
+    return module.solve_routing(problem, seed=seed, **budget)
+
+
+def _as_dict(stats: object) -> dict:
+    """Statistics as a dict: typed ones by their to_dict(), older ones as they were."""
+    return stats.to_dict() if hasattr(stats, "to_dict") else dict(stats)  # type: ignore[call-overload]
 
 
 def warm_up(module: ModuleType) -> None:
     """Compile the routing search once (numba caches it) so no timed run pays for that."""
-    points = np.random.default_rng(0).uniform(0, 100, (12, 2))
+    points = np.random.default_rng(0).uniform(0, 100, (15, 2))
     distances = np.hypot(*(points[:, None] - points[None]).transpose(2, 0, 1))
     for m in (1, 2):
-        problem = module.RoutingProblem(distances, tuple(range(1, 12)), (0,) * m, (0,) * m,
+        problem = module.RoutingProblem(distances, tuple(range(1, 15)), (0,) * m, (0,) * m,
                                         (1.0,) * m)
-        module.solve_routing(problem, iterations=5)
+        _solve(module, problem, iterations=5)
 
 
 def _gap(value: float, reference: float) -> float:
@@ -102,9 +147,15 @@ def _ours(module: ModuleType, distances: np.ndarray, m: int, time_limit: float,
           seed: int) -> tuple[list[list[int]], float, dict]:
     problem = module.RoutingProblem(distances, tuple(range(1, len(distances))), (0,) * m,
                                     (0,) * m, (1.0,) * m)
-    routes = module.solve_routing(problem, time_limit=time_limit, seed=seed)
+    routes = _solve(module, problem, seconds=time_limit, seed=seed)
     orders = [list(o) for o in routes.orders]
-    return orders, float(routes.stats.get("wall_s", np.nan)), routes.stats
+    stats = _as_dict(routes.stats)
+    return orders, float(stats.get("wall_s", np.nan)), stats
+
+
+def _start_makespan(stats: dict) -> float | None:
+    """The makespan of the search's first solution (older modules: of the OR-Tools phase)."""
+    return stats.get("start_makespan", stats.get("ortools_makespan"))
 
 
 def _pick(entries: list, names: list[str] | None, key: Callable) -> list:
@@ -131,7 +182,7 @@ def run_tsp(*, instances: list[str] | None, time_limit: float, seed: int, refere
                "reference": entry.value, "reference_source": entry.source,
                "reference_status": entry.status, "ours": ours,
                "gap_pct": _gap(ours, entry.value), "wall_s": wall,
-               "ortools_phase": stats.get("ortools_makespan")}
+               "ortools_phase": _start_makespan(stats)}
         if reference:
             plain, plain_wall = ortools_routes(distances.astype(np.int64), 1,
                                                time_limit=time_limit)
@@ -152,10 +203,11 @@ def run_mtsp(*, instances: list[str] | None, ms: list[int] | None, time_limit: f
              seed: int, reference: bool, commit: str | None, max_nodes: int,
              report: Report) -> tuple[list[dict], dict]:
     """Min-max mTSP: m closed tours from the first node, real-valued distances; gap of the
-    longest tour to the best-known value."""
+    longest tour to the best-known value (LKH-3's tour where there is one, see
+    `mtsp_references`)."""
     module = routing_module(commit)
     warm_up(module)
-    entries = _pick(read_best_known("mtsp"), instances or MTSP_DEFAULT, lambda e: e.instance)
+    entries = _pick(mtsp_references(), instances or MTSP_DEFAULT, lambda e: e.instance)
     if ms:
         entries = [e for e in entries if e.m in ms]
     rows = []
@@ -171,7 +223,7 @@ def run_mtsp(*, instances: list[str] | None, ms: list[int] | None, time_limit: f
                "reference": entry.value, "reference_source": entry.source,
                "reference_status": entry.status, "ours": ours,
                "gap_pct": _gap(ours, entry.value), "wall_s": wall,
-               "ortools_phase": stats.get("ortools_makespan")}
+               "ortools_phase": _start_makespan(stats)}
         if reference:
             scaled = np.rint(distances * 1000).astype(np.int64)
             plain, plain_wall = ortools_routes(scaled, entry.m, time_limit=time_limit)
@@ -186,6 +238,8 @@ def run_mtsp(*, instances: list[str] | None, ms: list[int] | None, time_limit: f
     settings = {"time_limit_s": time_limit, "seed": seed,
                 "distances": "real-valued Euclidean", "depot": "first node",
                 "objective": "longest closed tour", "routing": commit or "current",
+                "reference": "mtsp/lkh3/best_known.csv (LKH-3 tours) where it has the "
+                             "instance and m, else mtsp/best_known.csv",
                 "plain_ortools_costs": "distances x 1000, rounded; objective recomputed in "
                                        "floating point"}
     return rows, settings
@@ -221,9 +275,10 @@ def run_cetsp(*, instances: list[str] | None, time_limit: float, seed: int,
         depot = points[0]
         began = time.perf_counter()
         if hasattr(module, "solve_close_enough"):
-            tour = module.solve_close_enough(points[1:], radii[1:], depot,
-                                             time_limit=time_limit, seed=seed)
-            turning, stats = tour.points, tour.stats
+            budget = ({"stop": _stop(module, seconds=time_limit)}
+                      if _takes_stop(module.solve_close_enough) else {"time_limit": time_limit})
+            tour = module.solve_close_enough(points[1:], radii[1:], depot, seed=seed, **budget)
+            turning, stats = tour.points, _as_dict(tour.stats)
         else:  # routing layers from before solve_close_enough: one routing, one SOCP
             costs = np.maximum(euclid_matrix(points) - radii[:, None] - radii[None, :], 0.0)
             orders, _, stats = _ours(module, costs, 1, time_limit, seed)

@@ -12,6 +12,7 @@ from benchmarks.__main__ import main
 from benchmarks.instances import (
     data_dir,
     euclid_matrix,
+    mtsp_references,
     nint_matrix,
     parse_cetsp_csv,
     parse_hehao,
@@ -48,6 +49,17 @@ def test_segment_distances_measures_to_segments_not_vertices():
     line = np.array([[0.0, 0.0], [10.0, 0.0]])
     np.testing.assert_allclose(segment_distances(np.array([[5.0, 2.0], [12.0, 0.0]]), line),
                                [2.0, 2.0])
+
+
+@needs_data
+def test_mtsp_references_prefer_lkh3_tours_where_there_is_one():
+    """berlin52 m = 3 is judged against LKH-3's 3069.59, not mTSPLib's 3244.37; eil51 m = 2,
+    which LKH-3's set lacks, keeps the older value (222.73)."""
+    rows = {(e.instance, e.m): e for e in mtsp_references()}
+    assert rows["berlin52", 3].value == pytest.approx(3069.586)
+    assert "LKH-3" in rows["berlin52", 3].source
+    assert rows["eil51", 2].value == pytest.approx(222.73)
+    assert rows["eil51", 2].file.startswith("mtsplib/eil51.tsp")
 
 
 @needs_data

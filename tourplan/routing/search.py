@@ -19,8 +19,8 @@ log = logging.getLogger("tourplan")
 
 _SEARCH_SHARE = 0.3  # share of the seconds for OR-Tools when our improvement phase follows
 # OR-Tools' solution limit: a tenth of the iterations, at most this many. On 30 visits and 3
-# vehicles a guided-local-search solution cost 5 ms (2,000 took 10 s), a ruin-and-recreate
-# round 0.2 ms, and 200 solutions gave no better start for the improvement than 2,000 did.
+# vehicles a guided-local-search solution cost 5 ms (2,000 took 10 s) and a ruin-and-recreate
+# round 0.2 ms; from 200 solutions, 1,000 rounds reached the makespan of 2,000 solutions.
 _MAX_ORTOOLS_SOLUTIONS = 100
 
 

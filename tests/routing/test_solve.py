@@ -50,37 +50,41 @@ def test_iterations_make_routing_repeatable():
     assert first.orders == second.orders
 
 
+def _runaway_clock(monkeypatch: pytest.MonkeyPatch) -> itertools.count:
+    """time.perf_counter jumps a day per call from now on; returns the call counter."""
+    ticks = itertools.count()
+    monkeypatch.setattr(time, "perf_counter", lambda: 86_400.0 * next(ticks))
+    return ticks
+
+
 @pytest.mark.parametrize("visits, speeds", [
     (40, (1.0,)),  # one vehicle: iterated local search
     (30, (1.0, 1.5, 2.0)),  # several: OR-Tools, moves, ruin-and-recreate
     (DECOMPOSE_ABOVE + 10, (1.0, 2.0)),  # decomposition
 ])
-def test_an_iteration_budget_never_reads_its_clock(visits, speeds):
-    """A Stop whose clock raises: every phase of an iteration-budget search runs without it."""
+def test_an_iteration_budget_never_decides_by_the_clock(monkeypatch, visits, speeds):
+    """Under iterations alone, a Stop whose clock raises and a perf_counter that jumps a day
+    per call give the same routes as the real clock: the clock is read for statistics only."""
     problem = _problem(visits, speeds)
+    expected = solve_routing(problem, stop=Stop(iterations=300), seed=4)
+    ticks = _runaway_clock(monkeypatch)
     routes = solve_routing(problem, stop=Stop(iterations=300, clock=_no_clock), seed=4)
-    assert sorted(j for o in routes.orders for j in o) == list(problem.visits)
-    assert routes.stats.improvement_moves > 0
+    assert routes.orders == expected.orders and routes.stats.improvement_moves > 0
+    assert routes.stats.improvement_moves == expected.stats.improvement_moves
+    assert routes.stats.start_makespan == expected.stats.start_makespan
+    assert next(ticks) > 1  # the statistics did read the runaway clock
 
 
-def test_close_enough_iteration_budget_never_reads_its_clock():
-    """The close-enough search, too, runs on iterations alone without the stop's clock."""
+def test_close_enough_iteration_budget_never_decides_by_the_clock(monkeypatch):
+    """The close-enough search, too: the same tour with the real and a runaway clock."""
     rng = np.random.default_rng(12)
-    tour = solve_close_enough(rng.uniform(-50, 50, (14, 2)), np.full(14, 2.0), np.zeros(2),
+    centres, radii = rng.uniform(-50, 50, (14, 2)), np.full(14, 2.0)
+    expected = solve_close_enough(centres, radii, np.zeros(2), stop=Stop(iterations=3))
+    _runaway_clock(monkeypatch)
+    tour = solve_close_enough(centres, radii, np.zeros(2),
                               stop=Stop(iterations=3, clock=_no_clock))
-    assert tour.length > 0
-
-
-def test_a_runaway_clock_changes_no_decision(monkeypatch):
-    """The routing modules read the clock for statistics only: a perf_counter that jumps
-    a day per call gives the same routes as the real one, under an iteration budget."""
-    problems = [_problem(40, (1.0,)), _problem(30, (1.0, 1.5, 2.0))]
-    expected = [solve_routing(p, stop=Stop(iterations=200), seed=5).orders for p in problems]
-    ticks = itertools.count()
-    monkeypatch.setattr(time, "perf_counter", lambda: 86_400.0 * next(ticks))
-    for problem, orders in zip(problems, expected, strict=True):
-        assert solve_routing(problem, stop=Stop(iterations=200), seed=5).orders == orders
-    assert next(ticks) > 2  # the statistics did read the runaway clock
+    assert tour.order == expected.order and tour.length == expected.length
+    assert tour.stats.kicks == expected.stats.kicks and tour.stats.lengths == expected.stats.lengths
 
 
 def test_no_visits_give_empty_routes():

@@ -18,7 +18,7 @@ from numba import njit
 from ..stop import Stop
 from .problem import NodePaths
 
-__all__ = ["seed_state", "xorshift", "route_search", "optimise_route", "improve_route",
+__all__ = ["seed_state", "random_below", "route_search", "optimise_route", "improve_route",
            "double_bridge"]
 
 _MAX_COMPILED_ROUTE = 5000  # longer routes use the numpy fallback (a dense L x L local matrix)
@@ -332,7 +332,7 @@ def _iterated_local_search(d: np.ndarray, neigh: np.ndarray, path: np.ndarray,
     return current, rounds
 
 
-def xorshift(state: np.ndarray, n: int) -> int:
+def random_below(state: np.ndarray, n: int) -> int:
     """A random integer in [0, n) from the xorshift state (0 when n < 1)."""
     return _xorshift(state) % max(1, n)
 

@@ -16,7 +16,13 @@ import numpy as np
 
 from ..stop import Stop
 from .insertion import insert_cheapest
-from .local_search import improve_route, optimise_route, route_search, seed_state, xorshift
+from .local_search import (
+    improve_route,
+    optimise_route,
+    random_below,
+    route_search,
+    seed_state,
+)
 from .problem import NodePaths, RoutingProblem, symmetric
 
 __all__ = ["improve_min_max"]
@@ -162,11 +168,11 @@ class _RuinRecreate:
         times = self.times.copy()
         n = len(self.visits)
         longest = int(np.argmax(times))
-        if orders[longest] and xorshift(self.state, 2) == 0:
-            seed_node = orders[longest][xorshift(self.state, len(orders[longest]))]
+        if orders[longest] and random_below(self.state, 2) == 0:
+            seed_node = orders[longest][random_below(self.state, len(orders[longest]))]
         else:
-            seed_node = int(self.visits[xorshift(self.state, n)])
-        count = 1 + xorshift(self.state, max(2, min(n // 8, 12)))
+            seed_node = int(self.visits[random_below(self.state, n)])
+        count = 1 + random_below(self.state, max(2, min(n // 8, 12)))
         removed = [int(x) for x in self.near[self.index[seed_node], :count]]
         removed_set = set(removed)
         touched = set()
@@ -177,7 +183,7 @@ class _RuinRecreate:
                 times[v] = self.paths.time(v, kept)
                 touched.add(v)
         for t in range(len(removed) - 1, 0, -1):  # random insertion order
-            j = xorshift(self.state, t + 1)
+            j = random_below(self.state, t + 1)
             removed[t], removed[j] = removed[j], removed[t]
         for node in removed:
             touched.add(insert_cheapest(self.paths, orders, times, node))

@@ -94,3 +94,11 @@ def test_no_visits_give_empty_routes():
     routes = solve_routing(problem, stop=Stop(iterations=1))
     assert routes.orders == ((), ()) and routes.stats.solver == "none"
     np.testing.assert_allclose(routes.times, [0.0, 5.0])
+
+
+def test_without_improvement_the_first_solution_is_returned():
+    """improve=False: OR-Tools' routes as they are, no improvement rounds."""
+    problem = _problem(30, (1.0, 2.0))
+    routes = solve_routing(problem, stop=Stop(iterations=50), improve=False)
+    assert routes.stats.start == "ortools" and routes.stats.improvement_moves == 0
+    assert routes.makespan == routes.stats.start_makespan

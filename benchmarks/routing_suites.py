@@ -3,7 +3,7 @@
 Each runs tourplan's routing layer (`tourplan.routing.solve_routing`) on the instance's own
 distance convention and, for a and b, the plain OR-Tools recipe with the same time limit on
 the same machine in the same run. CETSP uses the geometric layer: routing on close-enough
-costs, then `tourplan.refine.shortest_through_disks` for the order, coverage checked
+costs, then `tourplan.geometry.shortest_through_disks` for the order, coverage checked
 geometrically.
 """
 
@@ -25,7 +25,7 @@ from types import ModuleType
 import numpy as np
 
 from tourplan import routing as current_routing
-from tourplan.refine import shortest_through_disks
+from tourplan.geometry import shortest_through_disks
 
 from .instances import (
     cetsp_instance,

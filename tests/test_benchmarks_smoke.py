@@ -87,7 +87,7 @@ def test_control_suite_smoke():
 
     assert random_mission(3, seed=1) == random_mission(3, seed=1)
     rows, settings = run_control(count=1, time_limit=0.5, seed=0, report=lambda _: None,
-                                 starts=1, nodes=8, max_iterations=20, baseline_time_limit=5)
+                                 starts=1, nodes=8, max_iterations=20, solve_time_limit=5)
     if settings.get("skipped"):
         pytest.skip(settings["skipped"])
     assert rows[0]["planner_verified"] and rows[0]["planner_tf"] > 0

@@ -1,0 +1,153 @@
+"""The certified lower bound on the mission time (issue 14): valid, tight where it can be."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from tourplan import Mission, Sensor, Target, Vehicle
+from tourplan.bounds import LowerBound, lower_bound
+from tourplan.errors import InfeasibleError
+from tourplan.planner import plan
+from tourplan.sensing import segment_integrals
+from tourplan.stop import Stop
+from tourplan.verify import path_length
+
+SOAK = bool(os.environ.get("TOURPLAN_SOAK"))
+PROPERTY = settings(max_examples=3000 if SOAK else 100, deadline=None, derandomize=not SOAK,
+                    suppress_health_check=[HealthCheck.too_slow])
+
+
+@st.composite
+def missions(draw: st.DrawFn) -> Mission:
+    """1-8 targets, spread or clustered; 1-3 vehicles with mixed speeds, ends and turn radii."""
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    extent = 10 ** rng.uniform(0.5, 2.5)
+    spread = extent * (0.05 if draw(st.booleans()) else 1.0)
+    centre = rng.uniform(-extent, extent, 2)
+    targets = tuple(
+        Target(f"t{i}", *(centre + rng.uniform(-spread, spread, 2)),
+               k=extent * 10 ** rng.uniform(-2.0, -0.5), info=10 ** rng.uniform(-1, 1))
+        for i in range(draw(st.integers(1, 8))))
+    vehicles = tuple(
+        Vehicle(f"v{j}", *rng.uniform(-extent, extent, 2), speed=10 ** rng.uniform(-0.5, 1),
+                bandwidth=10 ** rng.uniform(-0.5, 0.5),
+                turn_radius=extent * 0.05 if draw(st.booleans()) else 0.0,
+                end=tuple(rng.uniform(-extent, extent, 2)) if draw(st.booleans()) else None)
+        for j in range(draw(st.integers(1, 3))))
+    return Mission(targets, vehicles, draw(st.sampled_from(list(Sensor))))
+
+
+@PROPERTY
+@given(mission=missions())
+def test_bound_never_exceeds_a_verified_plan(mission):
+    """Random small missions: the lower bound is at most the verified t_f of a plan."""
+    bound = lower_bound(mission)
+    assert bound.seconds >= 0.0
+    try:
+        result = plan(mission, iterations=50)
+    except InfeasibleError:
+        return
+    assert result.verification.ok
+    assert bound.seconds <= result.mission_time
+
+
+def _head_on_optimum(mission: Mission) -> float:
+    """One vehicle, one target straight ahead: fly at it and stop at the radius a where
+    gain int_a^D f = I (the head-on integral, by sensing.segment_integrals), by bisection."""
+    (target,), (vehicle,) = mission.targets, mission.vehicles
+    distance = float(np.hypot(target.x - vehicle.x, target.y - vehicle.y))
+
+    def collected(a: float) -> float:
+        along = segment_integrals(mission.sensor, [(a, 0.0)], [(distance, 0.0)],
+                                  np.zeros((1, 2)), [target.k])[0, 0]
+        return vehicle.gain * along
+
+    low, high = 0.0, distance
+    for _ in range(100):
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if collected(middle) >= target.info else (low, middle)
+    return (distance - low) / vehicle.speed
+
+
+@pytest.mark.parametrize("sensor", list(Sensor))
+@pytest.mark.parametrize("info", [0.1, 1.0, 8.0])
+def test_one_target_ahead_matches_the_closed_form(sensor, info):
+    """One target straight ahead, free end: the bound is within 20 % of the optimum, below it."""
+    mission = Mission((Target("a", 300.0, 40.0, k=3.0, info=info),),
+                      (Vehicle("v", 0.0, 0.0, speed=2.0, bandwidth=1.5),), sensor)
+    optimum = _head_on_optimum(mission)
+    bound = lower_bound(mission)
+    assert 0.8 * optimum <= bound.seconds <= optimum
+    if sensor is Sensor.LOW_SNR:  # the textbook form w k^4/(3V) (1/a^3 - 1/D^3) = I
+        gain, distance = 1.5 / 2.0, np.hypot(300.0, 40.0)
+        a = (1.0 / distance**3 + 3.0 * info / (gain * 3.0**4)) ** (-1 / 3)
+        np.testing.assert_allclose(optimum, (distance - a) / 2.0, rtol=1e-9)
+
+
+def _poorly_visible(seed: int) -> Mission:
+    """30 isolated targets of pass radius under 1 m, some 150 m apart; two vehicles."""
+    rng = np.random.default_rng(seed)
+    targets = tuple(Target(f"t{i}", *rng.uniform(0.0, 1000.0, 2), k=1.0, info=0.5)
+                    for i in range(30))
+    vehicles = (Vehicle("a", 0.0, 0.0, speed=10.0, bandwidth=1.0),
+                Vehicle("b", 0.0, 0.0, speed=10.0, bandwidth=1.0))
+    return Mission(targets, vehicles)
+
+
+@pytest.mark.parametrize("seed", [3, 5])
+def test_corollary_one_regime_is_within_ten_percent(seed):
+    """Isolated, poorly visible targets (Corollary 1): the bound reaches 0.9 x the plan's t_f."""
+    mission = _poorly_visible(seed)
+    bound = lower_bound(mission)
+    result = plan(mission, iterations=50)
+    assert bound.block == "held-karp"
+    assert 0.9 * result.mission_time <= bound.seconds <= result.mission_time
+
+
+def test_fixed_end_alone_bounds_by_the_straight_flight():
+    """A vehicle that must end 100 m away at 4 m/s needs at least 25 s, targets or not."""
+    mission = Mission((Target("a", 0.0, 0.0, k=1.0, info=1e-6),),
+                      (Vehicle("v", 0.0, 0.0, speed=4.0, bandwidth=1.0, end=(100.0, 0.0)),))
+    bound = lower_bound(mission)
+    assert 25.0 * 0.999 <= bound.seconds <= 25.0
+
+
+def test_same_mission_gives_the_same_bound_and_a_plain_dict():
+    """With an iteration budget the bound is deterministic; to_dict is JSON-ready."""
+    mission = _poorly_visible(3)
+    first = lower_bound(mission, stop=Stop(iterations=40))
+    second = lower_bound(mission, stop=Stop(iterations=40))
+    assert first == second and isinstance(first, LowerBound)
+    record = first.to_dict()
+    assert set(record) == {"seconds", "block", "details"}
+    assert record["seconds"] == first.seconds and record["details"]["iterations"] <= 40
+
+
+def test_more_held_karp_steps_never_lower_the_bound():
+    """Every Held-Karp iterate is valid and the best is kept: a larger budget cannot hurt."""
+    mission = _poorly_visible(5)
+    values = [lower_bound(mission, stop=Stop(iterations=n)).seconds for n in (1, 20, 200)]
+    assert values == sorted(values) and values[-1] > values[0]
+
+
+def test_large_missions_use_no_dense_matrix():
+    """Above DENSE_MAX targets only the sparse blocks run, and they still bound from below."""
+    rng = np.random.default_rng(1)
+    targets = tuple(Target(f"t{i}", *rng.uniform(0.0, 20000.0, 2), k=1.0, info=1.0)
+                    for i in range(3500))
+    mission = Mission(targets, (Vehicle("v", 0.0, 0.0, speed=10.0, bandwidth=1.0),))
+    bound = lower_bound(mission)
+    assert bound.block in {"reach", "neighbours"} and bound.details["iterations"] == 0
+    # A path through every centre satisfies every target (low-snr: infinite information), so
+    # a strip-by-strip path bounds t_f* from above; the neighbour bound is about 0.6 sqrt(n A)
+    # for uniform points: ask for half of that.
+    strip = np.floor(mission.positions[:, 1] / 1000.0)
+    x = np.where(strip % 2 == 0, mission.positions[:, 0], -mission.positions[:, 0])
+    order = np.lexsort((x, strip))
+    tour = np.vstack([[(0.0, 0.0)], mission.positions[order]])
+    assert 0.3 * np.sqrt(3500 * 20000.0**2) / 10.0 <= bound.seconds <= path_length(tour) / 10.0

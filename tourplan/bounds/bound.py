@@ -1,0 +1,159 @@
+"""A certified lower bound on the optimal mission time: the smallest T that no block refutes.
+
+Each block is a requirement every mission time T >= t_f* of a feasible plan must meet, and
+each weakens as T grows (approach.py and trees.py prove both): so once a block refutes T,
+it refutes every smaller T too, and t_f* > T. The bound is the largest refuted T, found by
+bracketing and bisection (cheap blocks: fixed ends, reach, spanning tree, neighbours), then
+raised by the Held-Karp block, whose multipliers are improved by subgradient steps while T
+moves: a T is refuted as soon as one iterate's Lagrangian exceeds what the fleet can fly,
+T sum_v V_v (every iterate is a valid bound; the largest refuted T is kept).
+
+Requirements are those the verifier accepts (collected >= required (1 - 1e-6)), so the bound
+holds for every plan `verify` passes. Turn radii, headings and fixed ends only remove paths:
+the blocks are proved for free turns and hold for them too.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..mission import Mission
+from ..stop import Stop
+from ..verify import SATISFACTION_TOLERANCE
+from .approach import Approach
+from .trees import PathGraph, spanning_tree
+
+__all__ = ["LowerBound", "lower_bound"]
+
+log = logging.getLogger("tourplan")
+
+DENSE_MAX = 3000  # targets above which no N x N matrix is formed (neighbour bound only)
+_RELATIVE = 1e-4  # bisection stops when the bracket is this narrow (relative)
+_SAFETY = 1.0 - 1e-9  # rounding allowance on the reported bound
+_PATIENCE = 10  # Held-Karp steps without improvement before the step is halved
+_AIM = 1.05  # Polyak steps aim this far above the best Lagrangian value so far
+_SMALLEST_STEP = 1e-3
+
+
+def _default_iterations(targets: int) -> int:
+    """Held-Karp steps when no Stop is given: each is one dense MST, O(N^2)."""
+    if targets <= 250:
+        return 300
+    if targets <= 1000:
+        return 60
+    return 12
+
+
+@dataclass(frozen=True)
+class LowerBound:
+    """t_f* >= seconds; `block` names the argument that gave it; `details` the value each
+    stage reached (seconds) and the Held-Karp steps spent."""
+
+    seconds: float
+    block: str
+    details: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {"seconds": self.seconds, "block": self.block, "details": dict(self.details)}
+
+
+class _Blocks:
+    """The cheap blocks of one mission, asked whether they refute a T."""
+
+    def __init__(self, mission: Mission) -> None:
+        self.approach = Approach(mission, mission.required * (1.0 - SATISFACTION_TOLERANCE))
+        self.graph = PathGraph(mission, dense=len(mission.targets) <= DENSE_MAX)
+        self.capacity = float(sum(v.speed for v in mission.vehicles))
+        self.end = max((math.dist(v.start, v.end) / v.speed for v in mission.vehicles
+                        if v.end is not None), default=0.0)
+
+    def refute(self, seconds: float) -> str | None:
+        """The name of a block that T = seconds fails, or None."""
+        if seconds < self.end:
+            return "end"
+        radii = self.approach.radii(seconds)
+        if not self.approach.reachable(seconds, radii).all():
+            return "reach"
+        flown = seconds * self.capacity
+        if self.graph.neighbour_bound(radii) > flown:
+            return "neighbours"
+        if self.graph.distances is not None:
+            if spanning_tree(self.graph.weights(radii), np.zeros(self.graph.size))[0] > flown:
+                return "spanning-tree"
+        return None
+
+
+def lower_bound(mission: Mission, *, stop: Stop | None = None) -> LowerBound:
+    """A lower bound on the optimal mission time of `mission` as modelled (seconds).
+
+    stop bounds the Held-Karp steps (one per round); without it, a number fitted to the size
+    (300 steps up to 250 targets, fewer above; none above DENSE_MAX targets)."""
+    blocks = _Blocks(mission)
+    low, block = blocks.end, "end"
+    high = max(low, mission.scale / blocks.capacity)
+    while (refuted := blocks.refute(high)) is not None:
+        low, block, high = high, refuted, 2.0 * high
+    floor = high * 1e-12
+    while low == 0.0 and high > floor:  # bracket from below
+        half = 0.5 * high
+        if (refuted := blocks.refute(half)) is not None:
+            low, block = half, refuted
+        else:
+            high = half
+    while high - low > _RELATIVE * high:
+        middle = 0.5 * (low + high)
+        if (refuted := blocks.refute(middle)) is not None:
+            low, block = middle, refuted
+        else:
+            high = middle
+    details = {"end": blocks.end, "cheap": low, "held_karp": 0.0, "iterations": 0}
+    if blocks.graph.distances is not None and len(mission.targets) > 1:
+        if stop is None:
+            stop = Stop(iterations=_default_iterations(len(mission.targets)))
+        raised, steps = _held_karp(blocks, low, high, stop)
+        details.update(held_karp=raised, iterations=steps)
+        if raised > low:
+            low, block = raised, "held-karp"
+    log.debug("lower bound %.6g s (%s), %s", low, block, details)
+    return LowerBound(low * _SAFETY, block, details)
+
+
+def _held_karp(blocks: _Blocks, low: float, high: float, stop: Stop) -> tuple[float, int]:
+    """The largest T refuted by a Lagrangian of the degree-limited tree (low if none), searched
+    from T = high (the cheap blocks' smallest unrefuted T) upwards; with the steps taken.
+
+    Polyak steps towards 5 % above the best value at this T, halved after _PATIENCE steps
+    without improvement. A refuted T moves up to value / capacity (the fixed point
+    T cap = HK(T) is approached from below, every T on the way refuted)."""
+    graph, approach = blocks.graph, blocks.approach
+    budgets = graph.budgets
+    multipliers = np.zeros(graph.size)
+    refuted, seconds, scale, idle, steps, best = low, high, 2.0, 0, 0, -math.inf
+    weights = graph.weights(approach.radii(seconds))
+    while scale > _SMALLEST_STEP and not stop():
+        steps += 1
+        value, degrees = spanning_tree(weights, multipliers)
+        bound = value - float(multipliers @ budgets)
+        flown = seconds * blocks.capacity
+        if bound > best:
+            best, idle = bound, 0
+        else:
+            idle += 1
+            if idle >= _PATIENCE:
+                scale, idle = 0.5 * scale, 0
+        slack = degrees - budgets
+        norm = float(slack @ slack)
+        if bound > flown:
+            refuted, best = seconds, -math.inf
+            seconds = bound / blocks.capacity
+            weights = graph.weights(approach.radii(seconds))
+        elif norm == 0.0:
+            break  # the tree meets every degree limit: the relaxation is exact at this T
+        if norm > 0.0:
+            step = scale * (_AIM * max(best, flown) - bound) / norm
+            multipliers = np.maximum(0.0, multipliers + step * slack)
+    return refuted, steps

@@ -33,7 +33,7 @@ from ..sensing import segment_integrals
 
 __all__ = ["Approach"]
 
-_RHO_STEPS = 56  # bisection halvings of rho: R_j to 1e-17 of the plain disk radius
+_RHO_STEPS = 40  # bisection halvings of rho at most: R_j to 1e-10 of the plain disk radius
 # The shannon tail Psi(u) = int_u^inf ln(1 + t^-4) dt (k = 1) is tabulated on this grid and
 # read conservatively (see _shannon_tail); below the grid Psi(0) = pi sqrt 2 is used.
 _GRID = np.geomspace(1e-8, 1e5, 16_000)
@@ -113,7 +113,7 @@ def _radii(shannon: bool, table: np.ndarray, seconds: float, speed: np.ndarray,
             continue
         low, high = 0.0, highs[j]
         for _ in range(_RHO_STEPS):
-            if high - low <= 1e-13 * high:
+            if high - low <= 1e-10 * high:
                 break
             middle = 0.5 * (low + high)
             if _collected(shannon, table, middle, k[j], lengths, distance[j], end[j], fixed,

@@ -44,8 +44,8 @@ def _default_iterations(targets: int) -> int:
     if targets <= 250:
         return 300
     if targets <= 1000:
-        return 60
-    return 12
+        return 100
+    return 25
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,7 @@ def lower_bound(mission: Mission, *, stop: Stop | None = None) -> LowerBound:
     """A lower bound on the optimal mission time of `mission` as modelled (seconds).
 
     stop bounds the Held-Karp steps (one per round); without it, a number fitted to the size
-    (300 steps up to 250 targets, fewer above; none above DENSE_MAX targets)."""
+    (300 steps up to 250 targets, 100 up to 1,000, 25 up to DENSE_MAX, none above)."""
     blocks = _Blocks(mission)
     low, block = blocks.end, "end"
     high = max(low, mission.scale / blocks.capacity)
@@ -130,14 +130,12 @@ def _held_karp(blocks: _Blocks, low: float, high: float, stop: Stop) -> tuple[fl
     without improvement. A refuted T moves up to value / capacity (the fixed point
     T cap = HK(T) is approached from below, every T on the way refuted)."""
     graph, approach = blocks.graph, blocks.approach
-    budgets = graph.budgets
     multipliers = np.zeros(graph.size)
     refuted, seconds, scale, idle, steps, best = low, high, 2.0, 0, 0, -math.inf
     weights = graph.weights(approach.radii(seconds))
     while scale > _SMALLEST_STEP and not stop():
         steps += 1
-        value, degrees = spanning_tree(weights, multipliers)
-        bound = value - float(multipliers @ budgets)
+        bound, slack = graph.lagrangian(weights, multipliers)
         flown = seconds * blocks.capacity
         if bound > best:
             best, idle = bound, 0
@@ -145,7 +143,6 @@ def _held_karp(blocks: _Blocks, low: float, high: float, stop: Stop) -> tuple[fl
             idle += 1
             if idle >= _PATIENCE:
                 scale, idle = 0.5 * scale, 0
-        slack = degrees - budgets
         norm = float(slack @ slack)
         if bound > flown:
             refuted, best = seconds, -math.inf
@@ -155,5 +152,6 @@ def _held_karp(blocks: _Blocks, low: float, high: float, stop: Stop) -> tuple[fl
             break  # the tree meets every degree limit: the relaxation is exact at this T
         if norm > 0.0:
             step = scale * (_AIM * max(best, flown) - bound) / norm
-            multipliers = np.maximum(0.0, multipliers + step * slack)
+            multipliers += step * slack
+            multipliers[0] = max(0.0, multipliers[0])  # the root's limit is an inequality
     return refuted, steps

@@ -10,9 +10,12 @@ paths from one root is acyclic and connected) in which every target has degree <
 end degree 1 and the root degree <= m (the number of vehicles). So sum_v L_v, at most
 T sum_v V_v, is at least
 - the minimum spanning tree weight (no degree limits), and at least
-- the Lagrangian (Held-Karp) value for any multipliers lam >= 0: the spanning tree minimum of
-  w_uv + lam_u + lam_v, less sum_v lam_v b_v (b: the degree limits). For the tree of the
-  paths, sum lam_v (deg_v - b_v) <= 0, so its weight is at least that minimum less the sum.
+- the Lagrangian (Held-Karp) value. Join the last target of each free-end path to a terminal
+  Z by a free edge (z_j = 1): then every target has tree degree + z_j = 2 exactly, every end
+  degree 1, the root degree <= m, and sum_j z_j <= m_free. For multipliers of any sign on the
+  equalities and lam_root >= 0, the tree of the paths weighs at least
+  min_tree sum (w_uv + lam_u + lam_v) + min_z sum_j lam_j z_j - 2 sum_j lam_j - sum_e lam_e
+  - m lam_root, where min_z takes the m_free most negative target multipliers (if negative).
 - Without a dense matrix: each target's two incident edges go to distinct nodes, each edge is
   counted from both of its target ends, and only the last targets of free-end paths (one per
   such vehicle at most) have degree 1. So sum_v L_v >= 1/2 (sum_j (a_j + b_j) - the largest
@@ -23,7 +26,7 @@ Larger radii (larger T) give smaller weights, so every such requirement weakens 
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse.csgraph import minimum_spanning_tree
+from numba import njit
 from scipy.spatial import cKDTree
 
 from ..mission import Mission
@@ -47,6 +50,7 @@ class PathGraph:
         self.root_distance = _distances(self.centres, starts).min(axis=1)
         self.end_distance = _distances(self.centres, self.ends)  # (n, e)
         self.budgets = np.concatenate([[self.vehicles], np.full(n, 2.0), np.ones(e)])
+        self.targets = slice(1, n + 1)
         self.distances: np.ndarray | None = None
         if dense:
             points = np.vstack([starts[:1], self.centres, self.ends])
@@ -88,23 +92,53 @@ class PathGraph:
         return 0.5 * (two[:, 0].sum() + second.sum() - dropped)
 
 
+    def lagrangian(self, weights: np.ndarray, multipliers: np.ndarray
+                   ) -> tuple[float, np.ndarray]:
+        """The Lagrangian value for `multipliers` (root >= 0, others any sign) and a
+        subgradient: tree degree + z - budget per node."""
+        total, degrees = spanning_tree(weights, multipliers)
+        on_targets = multipliers[self.targets]
+        chosen = np.zeros(len(on_targets))
+        if self.free_ends:
+            lowest = np.argsort(on_targets)[:self.free_ends]
+            chosen[lowest[on_targets[lowest] < 0.0]] = 1.0
+        degrees[self.targets] += chosen
+        value = total + float(on_targets @ chosen) - float(multipliers @ self.budgets)
+        return value, degrees - self.budgets
+
+
 def _distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.hypot(a[:, None, 0] - b[None, :, 0], a[:, None, 1] - b[None, :, 1])
 
 
+@njit(cache=True)
 def spanning_tree(weights: np.ndarray, penalties: np.ndarray) -> tuple[float, np.ndarray]:
-    """Minimum spanning tree of w_uv + p_u + p_v (scipy's sparse-graph MST): its weight and
-    every node's degree. scipy reads a zero as a missing edge, so a constant c is added to
-    every edge first: every spanning tree has N - 1 edges, so the minimum is the same tree
-    and its weight drops by exactly c (N - 1)."""
+    """Minimum spanning tree of w_uv + p_u + p_v on a dense matrix: its weight and every
+    node's degree. Prim's O(N^2) scan, compiled: on a complete graph it needs no sorting of
+    N^2 edges (scipy's sparse-graph MST took 15 ms at N = 200, this 0.1 ms)."""
     size = len(weights)
+    degrees = np.zeros(size)
     if size < 2:
-        return 0.0, np.zeros(size)
-    shifted = weights + penalties[:, None] + penalties[None, :]
-    offset = 1.0 + float(np.abs(shifted).max())
-    shifted += offset
-    np.fill_diagonal(shifted, 0.0)
-    tree = minimum_spanning_tree(shifted).tocoo()
-    degrees = np.bincount(tree.row, minlength=size) + np.bincount(tree.col, minlength=size)
-    total = float(tree.data.sum()) - offset * (size - 1)
-    return total, degrees.astype(float)
+        return 0.0, degrees
+    done = np.zeros(size, dtype=np.bool_)
+    nearest = np.empty(size)
+    parent = np.zeros(size, dtype=np.int64)
+    for v in range(size):
+        nearest[v] = weights[0, v] + penalties[0] + penalties[v]
+    done[0] = True
+    total = 0.0
+    for _ in range(size - 1):
+        u, best = -1, np.inf
+        for v in range(size):
+            if not done[v] and nearest[v] < best:
+                u, best = v, nearest[v]
+        done[u] = True
+        total += best
+        degrees[u] += 1.0
+        degrees[parent[u]] += 1.0
+        for v in range(size):
+            if not done[v]:
+                cost = weights[u, v] + penalties[u] + penalties[v]
+                if cost < nearest[v]:
+                    nearest[v], parent[v] = cost, u
+    return total, degrees

@@ -1,16 +1,17 @@
-"""A certified lower bound on the optimal mission time: the smallest T that no block refutes.
+"""A certified lower bound on the optimal mission time: the largest T that a block refutes.
 
-Each block is a requirement every mission time T >= t_f* of a feasible plan must meet, and
-each weakens as T grows (approach.py and trees.py prove both): so once a block refutes T,
-it refutes every smaller T too, and t_f* > T. The bound is the largest refuted T, found by
-bracketing and bisection (cheap blocks: fixed ends, reach, spanning tree, neighbours), then
-raised by the Held-Karp block, whose multipliers are improved by subgradient steps while T
-moves: a T is refuted as soon as one iterate's Lagrangian exceeds what the fleet can fly,
-T sum_v V_v (every iterate is a valid bound; the largest refuted T is kept).
+Each block is a requirement that every plan finishing by T (every path of vehicle v at most
+V_v T long) must meet. A plan finishing by T' < T also finishes by T, so a block that refutes
+T proves t_f* > T: every refuted T is a valid bound, whatever the search does. Each block
+also weakens as T grows (approach.py and trees.py prove it), so bisection finds the edge:
+bracketing and bisection on the cheap blocks (fixed ends, reach, spanning tree, neighbours),
+then the Held-Karp block, whose multipliers are improved by subgradient steps while T moves:
+a T is refuted as soon as one iterate's Lagrangian exceeds what the fleet can fly,
+T sum_v V_v; the largest refuted T is kept.
 
 Requirements are those the verifier accepts (collected >= required (1 - 1e-6)), so the bound
-holds for every plan `verify` passes. Turn radii, headings and fixed ends only remove paths:
-the blocks are proved for free turns and hold for them too.
+holds for every plan `verify` passes. Turn radii and initial headings only remove paths: the
+blocks are proved for free turns (with the fixed ends where given) and hold for them too.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import SolverError
 from ..mission import Mission
 from ..stop import Stop
 from ..verify import SATISFACTION_TOLERANCE
@@ -33,6 +35,7 @@ log = logging.getLogger("tourplan")
 
 DENSE_MAX = 3000  # targets above which no N x N matrix is formed (neighbour bound only)
 _RELATIVE = 1e-4  # bisection stops when the bracket is this narrow (relative)
+_DOUBLINGS = 200
 _SAFETY = 1.0 - 1e-9  # rounding allowance on the reported bound
 _PATIENCE = 10  # Held-Karp steps without improvement before the step is halved
 _AIM = 1.05  # Polyak steps aim this far above the best Lagrangian value so far
@@ -95,8 +98,12 @@ def lower_bound(mission: Mission, *, stop: Stop | None = None) -> LowerBound:
     blocks = _Blocks(mission)
     low, block = blocks.end, "end"
     high = max(low, mission.scale / blocks.capacity)
-    while (refuted := blocks.refute(high)) is not None:
+    for _ in range(_DOUBLINGS):  # every target is reachable in time, so this ends
+        if (refuted := blocks.refute(high)) is None:
+            break
         low, block, high = high, refuted, 2.0 * high
+    else:
+        raise SolverError(f"no time up to {high:g} s passes the lower-bound blocks")
     floor = high * 1e-12
     while low == 0.0 and high > floor:  # bracket from below
         half = 0.5 * high

@@ -15,7 +15,7 @@ from tourplan.errors import InfeasibleError
 from tourplan.planner import plan
 from tourplan.sensing import segment_integrals
 from tourplan.stop import Stop
-from tourplan.verify import path_length
+from tourplan.verification import path_length
 
 SOAK = bool(os.environ.get("TOURPLAN_SOAK"))
 PROPERTY = settings(max_examples=3000 if SOAK else 100, deadline=None, derandomize=not SOAK,

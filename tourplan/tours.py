@@ -13,6 +13,8 @@ from .verification import Verification, verify
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
+    from .bounds import LowerBound
+
 __all__ = ["Tour", "Plan", "SolverReport", "make_plan"]
 
 
@@ -47,7 +49,9 @@ class Plan:
     `verification` always comes from `tourplan.verification.verify` on exactly these points;
     `mission_time` is the verified t_f. `clusters` gives each target's cluster number (targets
     whose visibility disks connect share one), `disk_radii` the visibility disk radii used,
-    `solver` the typed report of whatever produced the plan.
+    `solver` the typed report of whatever produced the plan, `bound` a certified lower bound
+    on the mission's optimal t_f (`tourplan.bounds`), so that `gap_bound` says how far from
+    the optimum the plan can at most be.
     """
 
     mission: Mission
@@ -56,6 +60,7 @@ class Plan:
     clusters: tuple[int, ...] = ()
     disk_radii: np.ndarray | None = None
     solver: SolverReport | None = None
+    bound: LowerBound | None = None
 
     @property
     def mission_time(self) -> float:
@@ -64,6 +69,18 @@ class Plan:
     @property
     def ok(self) -> bool:
         return self.verification.ok
+
+    @property
+    def lower_bound(self) -> float | None:
+        """Seconds that no plan of this mission can beat (None where none was computed)."""
+        return None if self.bound is None else self.bound.seconds
+
+    @property
+    def gap_bound(self) -> float | None:
+        """t_f / lower bound - 1: the most this plan can be above the optimum."""
+        if self.bound is None or self.bound.seconds <= 0:
+            return None
+        return self.mission_time / self.bound.seconds - 1.0
 
     @property
     def paths(self) -> dict[str, np.ndarray]:
@@ -77,7 +94,9 @@ class Plan:
 
     def __repr__(self) -> str:
         satisfied = int(self.verification.satisfied.sum())
-        return (f"<Plan {self.mission.name!r}: t_f = {self.mission_time:.6g} s, "
+        bound = ("" if self.gap_bound is None else
+                 f" (lower bound {self.lower_bound:.6g} s, within {100 * self.gap_bound:.3g} %)")
+        return (f"<Plan {self.mission.name!r}: t_f = {self.mission_time:.6g} s{bound}, "
                 f"{len(self.tours)} vehicles, {satisfied}/{len(self.mission.targets)} "
                 f"targets satisfied>")
 

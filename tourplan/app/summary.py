@@ -58,8 +58,10 @@ def plan_summary(plan: Plan) -> str:
     clusters = list(plan.clusters)
     multi = sum(1 for c in set(clusters) if clusters.count(c) > 1)
     worst = int(result.ratios.argmin())
+    bound = ("" if plan.gap_bound is None else
+             f" (lower bound {plan.lower_bound:.6g} s, within {100 * plan.gap_bound:.3g} %)")
     lines = [
-        f"mission time t_f = {result.mission_time:.6g} s  ({plan.mission.sensor}, "
+        f"mission time t_f = {result.mission_time:.6g} s{bound}  ({plan.mission.sensor}, "
         f"{len(result.target_ids)} targets, {len(result.vehicle_ids)} vehicles)",
         body,
         f"clusters: {multi} with several targets, "

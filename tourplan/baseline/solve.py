@@ -22,6 +22,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..bounds import lower_bound
 from ..errors import InputError
 from ..geometry import visibility_disks
 from ..mission import Mission
@@ -265,7 +266,8 @@ def solve_baseline(mission: Mission, *, params: BaselineParams | None = None,
                            final.plan.mission_time, replayed.mission_time)
             tours, kept = list(initial.tours), True
     disks = visibility_disks(mission)
-    plan = make_plan(mission, tours, clusters=disks.clusters, disk_radii=disks.radii)
+    plan = make_plan(mission, tours, clusters=disks.clusters, disk_radii=disks.radii,
+                     bound=lower_bound(mission))
     if not plan.ok:
         logger.warning("baseline: the best result does not verify (worst margin %.3g)",
                        plan.verification.worst_margin)

@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import SolverError
 from ..mission import Mission
 from ..stop import Stop
-from ..verify import SATISFACTION_TOLERANCE
+from ..verification import SATISFACTION_TOLERANCE
 from .approach import Approach
 from .trees import PathGraph, spanning_tree
 

@@ -69,6 +69,8 @@ def plan_json(plan: Plan) -> dict:
     clusters = plan.clusters or tuple(-1 for _ in plan.mission.targets)
     return {
         "mission_time": result.mission_time,
+        "lower_bound": plan.lower_bound,
+        "gap_bound": plan.gap_bound,
         "sensor": plan.mission.sensor.value,
         "vehicles": [
             {"id": v.id, "path_length": float(lengths[v.id]), "path_time": float(times[v.id]),
@@ -84,6 +86,7 @@ def plan_json(plan: Plan) -> dict:
         ],
         "end_errors": list(result.end_errors),
         "solver": plan.solver.to_dict() if plan.solver is not None else {},
+        "bound": plan.bound.to_dict() if plan.bound is not None else None,
     }
 
 

@@ -18,16 +18,19 @@ The reported mission time is always the verified one. The whole run spends one b
 
 from __future__ import annotations
 
+import functools
 import logging
+import math
 import time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from ..bounds import lower_bound
 from ..errors import InfeasibleError
 from ..geometry import visibility_disks
-from ..mission import Mission
+from ..mission import Mission, Sensor, Target, Vehicle
 from ..routing import solve_routing
 from ..stop import Stop
 from ..tours import Plan, Tour
@@ -74,9 +77,33 @@ def plan(mission: Mission, params: PlannerParams | None = None, *,
     elif options:
         raise TypeError(f"give either params or keyword options, not both: {sorted(options)}")
     callbacks = callbacks or PlanCallbacks()
+    callbacks.on_phase("loading compiled code")
+    load_kernels()
+    return _plan(mission, params, callbacks)
+
+
+@functools.cache
+def load_kernels() -> None:
+    """Compile (first run after installing: about 20 s) or load from numba's cache every kernel
+    a plan uses, by planning a small mission once per process, so that no search's clock is
+    spent on it: the first run plans as well as the second."""
+    ring = 2 * math.pi * np.arange(14) / 14
+    targets = tuple(Target(f"t{i}", 100 * math.cos(a), 100 * math.sin(a), k=1.0, info=1.0)
+                    for i, a in enumerate(ring))
+    fleet = (Vehicle("a", 0.0, 0.0, 1.0, 1.0), Vehicle("b", 0.0, 1.0, 1.0, 1.0, turn_radius=1.0))
+    for sensor in Sensor:
+        _plan(Mission(targets, fleet, sensor), PlannerParams(iterations=3), PlanCallbacks())
+
+
+def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> Plan:
+    """`plan` once its kernels are loaded."""
     started = time.perf_counter()
-    stop = params.stop()
     callbacks.on_start(len(mission.targets), len(mission.vehicles))
+    callbacks.on_phase("lower bound")
+    # The bound takes a fixed number of steps, the same under any load; neither it nor
+    # loading the compiled kernels is charged to the search's clock.
+    bound = lower_bound(mission)
+    stop = params.stop()
     callbacks.on_phase("visibility disks")
     disks = visibility_disks(mission)
     initial = initial_state(mission, disks.radii, params.loiter_radius)
@@ -126,7 +153,7 @@ def plan(mission: Mission, params: PlannerParams | None = None, *,
              best.repairs, wall)
     callbacks.on_end(best.result.mission_time)
     return Plan(mission, tuple(best.tours), best.result, clusters=disks.clusters,
-                disk_radii=best.state.radii.copy(), solver=stats)
+                disk_radii=best.state.radii.copy(), solver=stats, bound=bound)
 
 
 def plan_with_confidence(mission: Mission, confidence: float,
@@ -144,7 +171,7 @@ def plan_with_confidence(mission: Mission, confidence: float,
     stats = replace(careful.solver, confidence=confidence,
                     conservative_required=tuple(careful.verification.required.tolist()))
     return Plan(mission, careful.tours, verify(mission, careful.paths), careful.clusters,
-                careful.disk_radii, stats)
+                careful.disk_radii, stats, lower_bound(mission))
 
 
 @dataclass

@@ -1,0 +1,391 @@
+"""Polish: a verified plan's turning points re-optimised against the information yields.
+
+The planner places turning points inside proxy disks by minimising length and then shrinks
+disks until the integrator agrees; a disk is a guess at how close one vehicle must pass, and
+passes of neighbours and of other vehicles are ignored when it is drawn. Here the visiting
+orders stay fixed and the turning points (the last one is a free-end tour's end) move in one
+nonlinear program whose constraints are the information itself:
+
+    minimise   tau + IDLE_WEIGHT * mean_v(t_v)         (in units of the input's t_f)
+    subject to tau >= t_v = L_v / V_v                   for every vehicle
+               c_j * sum_v gain_v * I_vj >= 1 + margin  (I_vj / required_j, all legs of all
+                                                         vehicles: shared passes count)
+
+with the yields of `tourplan.nlp.straight_information` (exact derivatives, the rate's r -> 0
+singularity smoothed at eps_j = REGULARISATION x min(k_j, pass radius_j), as the baseline
+does), solved by IPOPT from the planner's points. Loiters stay fixed circles whose length and
+information are constants. Turn-radius vehicles are optimised as free-turn polylines and then
+fly Dubins curves through their points (`tourplan.refine.tour_path`). c_j starts at 1; when the
+flown paths collect less than the model says (Dubins curves, the shannon quadrature, pruned
+pairs), c_j is corrected by model / verified and the program is solved again (defect
+correction). The integrator is the only judge: a result is kept only when it verifies and its
+t_f is below the input's, so a failed or stalled solve never costs a plan.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .geometry import pass_radii
+from .mission import Mission
+from .nlp import ca, straight_information
+from .refine import circle_arc, tour_path
+from .sensing import segment_integrals
+from .stop import Stop
+from .tours import Plan, Tour, make_plan
+from .verify import collected_information, path_length
+
+__all__ = ["PolishResult", "polish"]
+
+log = logging.getLogger("tourplan")
+
+# eps_j / min(k_j, pass radius_j): the smoothing of the rate's r -> 0 singularity.
+REGULARISATION = 1e-2
+# Weight of the mean vehicle time beside tau: without it a vehicle that does not finish last
+# has no reason to stop early, and its points drift.
+IDLE_WEIGHT = 1e-2
+# Solves after the first, each with requirements corrected by what the flown paths collect.
+_CORRECTIONS = 3
+# IPOPT iterations of one solve when only the clock bounds the polish.
+_SOLVE_ITERATIONS = 500
+# Leg lengths are sqrt(|dx|^2 + delta^2), delta in units of the length scale: smooth where
+# two points merge (one pass serving two targets), and off by delta at most.
+_LEG_SMOOTHING = 1e-5
+# A leg-target pair enters the program when the leg is nearer the target than this many of
+# max(k_j, pass radius_j) or collects at least _PAIR_FLOOR of its requirement (elsewhere it
+# is dropped: the model then undercounts, which is safe); missions with few pairs keep all.
+_PAIR_REACH = 6.0
+_PAIR_FLOOR = 1e-6
+_ALL_PAIRS = 20_000
+# Runs of this many polyline vertices equidistant from a target, with equal steps, are a
+# loiter circle (the planner samples circles by `refine.circle_arc`).
+_LOITER_RUN = 3
+# Collected / required beyond about this much no longer moves the constraints (see _Program).
+_SATURATION = 10.0
+# Each solve keeps every point within this many length units (the input's t_f times the
+# fastest speed) of where it started: a trust region against Newton steps that would carry a
+# tour across the mission, from where IPOPT does not come back.
+_TRUST_BOX = 0.05
+_IPOPT = {"ipopt.hessian_approximation": "limited-memory", "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-8,
+          "ipopt.constr_viol_tol": 1e-9}
+
+
+@dataclass(frozen=True)
+class PolishResult:
+    """What a polish did: the plan (the input itself unless the polish was accepted), IPOPT's
+    status of the last solve, and the verified t_f before and after."""
+
+    plan: Plan
+    accepted: bool
+    status: str
+    t_f_before: float
+    t_f_after: float
+    iterations: int
+    solves: int
+    wall_s: float
+
+    def stats(self) -> dict:
+        """The record without the plan, for plan.json's solver section."""
+        record = asdict(self)
+        del record["plan"]
+        return record
+
+
+@dataclass
+class _Layout:
+    """One vehicle's tour as the program sees it: turning points (free unless loitered) with
+    their loiters (centre, radius, sweep) in the form `refine.tour_path` takes."""
+
+    points: np.ndarray  # (p, 2) turning points; loitered ones are the circle's entry
+    loiters: list[tuple[np.ndarray, float, float] | None]
+
+    @property
+    def free(self) -> np.ndarray:
+        return np.array([loiter is None for loiter in self.loiters], dtype=bool)
+
+
+def polish(mission: Mission, plan: Plan, *, stop: Stop, margin: float = 1e-4) -> PolishResult:
+    """The plan with its turning points re-optimised on the true objective (min-max time
+    under the information constraints), or the plan unchanged when that does not verify
+    faster. IPOPT's iterations and wall time come out of `stop` (an iteration budget alone
+    sets no wall limit: the result then does not depend on the machine's load)."""
+    clocked = stop.clocked
+    began = time.perf_counter() if clocked else 0.0
+    before = plan.mission_time
+    layouts = [_layout(mission, tour) for tour in plan.tours]
+
+    def result(best: Plan, status: str, iterations: int, solves: int) -> PolishResult:
+        wall = time.perf_counter() - began if clocked else 0.0
+        record = PolishResult(best, best is not plan, status, before, best.mission_time,
+                              iterations, solves, wall)
+        if best is not plan:
+            record = PolishResult(
+                make_plan(mission, best.tours, clusters=plan.clusters,
+                          disk_radii=plan.disk_radii,
+                          solver={**plan.solver, "polish": record.stats()}),
+                *list(asdict(record).values())[1:])
+        log.info("polish: %s, t_f %.6g -> %.6g s in %d IPOPT iterations", status, before,
+                 record.t_f_after, iterations)
+        return record
+
+    if before <= 0 or not any(layout.free.any() for layout in layouts):
+        return result(plan, "nothing to move", 0, 0)
+    program = _Program(mission, plan, layouts, margin=margin)
+    best, status, iterations, solves = plan, "not solved", 0, 0
+    x = program.x0
+    correction = np.ones(len(mission.targets))
+    for _ in range(1 + _CORRECTIONS):
+        allowed = stop.grant(min(_SOLVE_ITERATIONS, stop.remaining_iterations()))
+        seconds = stop.remaining_seconds()
+        if allowed == 0 or seconds <= 0:
+            break
+        try:
+            x, status, used = program.solve(x, correction, max_iter=allowed,
+                                            max_wall_time=seconds if clocked else None)
+        except RuntimeError as error:  # IPOPT could not even start: keep what we have
+            status = f"error: {error}"
+            break
+        iterations += used
+        solves += 1
+        candidate = make_plan(mission, program.tours(x, plan.tours))
+        if candidate.ok and candidate.mission_time < best.mission_time:
+            best = candidate
+        if candidate.ok:
+            break
+        # The flown paths collect less than the model said: ask that much more of the model.
+        model = program.collected(x)
+        ratio = np.clip(model / np.maximum(candidate.verification.collected, 1e-300), 1.0, 2.0)
+        short = ~candidate.verification.satisfied
+        correction[short] *= ratio[short] * (1 + 10 * margin)
+    return result(best, status, iterations, solves)
+
+
+def _layout(mission: Mission, tour: Tour) -> _Layout:
+    """The tour's turning points and loiters, read back from its polyline.
+
+    Free-turn tours fly straight between their turning points, so every vertex that is not on
+    a loiter circle is one. Turn-radius tours fly Dubins curves through theirs: each target the
+    tour serves is assigned, in visiting order, to one of its vertices (the nearest, keeping
+    the order)."""
+    vehicle = mission.vehicles[mission.vehicle_index[tour.vehicle_id]]
+    points = np.asarray(tour.points, dtype=float)
+    last = len(points) - (vehicle.end is not None and len(points) > 1)
+    served = [mission.target_index[t] for t in tour.target_ids]
+    runs = _loiter_runs(points[:last], mission.positions[served]) if served else []
+    if vehicle.turn_radius <= 0:
+        turning, loiters, i = [], [], 1
+        for first, final, loiter in runs + [(last, last, None)]:
+            turning.extend(points[i:first])
+            loiters.extend([None] * (first - i))
+            if loiter is not None:
+                turning.append(points[first])
+                loiters.append(loiter)
+            i = final + 1
+        return _Layout(np.array(turning, dtype=float).reshape(-1, 2), loiters)
+    # Targets between loiters go to vertices between them, in order.
+    turning, loiters, i = [], [], 1
+    pending: list[int] = []
+    run_of = {tuple(run[2][0]): run for run in runs}
+    for j in served:
+        run = run_of.pop(tuple(mission.positions[j]), None)
+        if run is None:
+            pending.append(j)
+            continue
+        first, final, loiter = run
+        turning.extend(_assign(points[i:first], mission.positions[pending]))
+        loiters.extend([None] * len(pending))
+        turning.append(points[first])
+        loiters.append(loiter)
+        pending, i = [], final + 1
+    turning.extend(_assign(points[i:last], mission.positions[pending]))
+    loiters.extend([None] * len(pending))
+    return _Layout(np.array(turning, dtype=float).reshape(-1, 2), loiters)
+
+
+def _loiter_runs(points: np.ndarray, centres: np.ndarray
+                 ) -> list[tuple[int, int, tuple[np.ndarray, float, float]]]:
+    """Loiter circles in a polyline: (first vertex, last vertex, (centre, radius, sweep)) for
+    each run of at least _LOITER_RUN vertices equidistant from a served target's centre with
+    equal steps, in path order (vertex 0, the start, is never part of one)."""
+    runs = []
+    i = 1
+    distances = np.hypot(points[:, None, 0] - centres[None, :, 0],
+                         points[:, None, 1] - centres[None, :, 1])
+    steps = np.r_[np.hypot(*np.diff(points, axis=0).T), np.nan]
+    while i < len(points):
+        found = None
+        for c in range(len(centres)):
+            radius = distances[i, c]
+            j = i
+            while (j + 1 < len(points) and abs(distances[j + 1, c] - radius) <= 1e-9 * radius
+                   and abs(steps[j] - steps[i]) <= 1e-6 * steps[i]):
+                j += 1
+            if j - i + 1 >= _LOITER_RUN and radius > 0:
+                found = (c, j)
+                break
+        if found is None:
+            i += 1
+            continue
+        c, j = found
+        angles = np.arctan2(points[i:j + 1, 1] - centres[c, 1], points[i:j + 1, 0] - centres[c, 0])
+        turns = (np.diff(angles) + math.pi) % (2 * math.pi) - math.pi
+        runs.append((i, j, (centres[c].copy(), float(distances[i, c]), float(turns.sum()))))
+        i = j + 1
+    return runs
+
+
+def _assign(vertices: np.ndarray, targets: np.ndarray) -> list[np.ndarray]:
+    """One vertex per target, in order (indices non-decreasing), minimising the summed
+    distance (dynamic programming); consecutive targets on one vertex share one point."""
+    if not len(targets):
+        return []
+    if not len(vertices):
+        return [t.copy() for t in targets]
+    cost = np.hypot(targets[:, None, 0] - vertices[None, :, 0],
+                    targets[:, None, 1] - vertices[None, :, 1])
+    total = cost.copy()
+    for t in range(1, len(targets)):
+        total[t] += np.minimum.accumulate(total[t - 1])
+    choice = [int(np.argmin(total[-1]))]
+    for t in range(len(targets) - 2, -1, -1):
+        choice.append(int(np.argmin(total[t, : choice[-1] + 1])))
+    chosen = sorted(set(choice))
+    return [vertices[v].copy() for v in chosen]
+
+
+class _Program:
+    """The nonlinear program of one plan: variables, yields, IPOPT."""
+
+    def __init__(self, mission: Mission, plan: Plan, layouts: list[_Layout], *,
+                 margin: float) -> None:
+        self.mission, self.layouts = mission, layouts
+        targets, k, required = mission.positions, mission.visibility, mission.required
+        n = len(targets)
+        self.time = plan.mission_time
+        self.length = self.time * max(v.speed for v in mission.vehicles)
+        self.origin = targets.mean(axis=0)
+        gain = max(v.gain for v in mission.vehicles)
+        radii = pass_radii(mission, gain)
+        eps = REGULARISATION * np.where(radii > 0, np.minimum(k, radii), k)
+        reach = _PAIR_REACH * np.maximum(k, radii)
+        count = sum(int(layout.free.sum()) for layout in layouts)
+        z = ca.SX.sym("z", 2 * count)
+        tau = ca.SX.sym("tau")
+        guess, slot = [], 0
+        information = ca.SX.zeros(n)
+        times = []
+        self.fixed = np.zeros(n)
+        for vehicle, layout in zip(mission.vehicles, layouts, strict=True):
+            # Nodes along the tour: (entry, exit), symbolic where free, and their guesses.
+            start = np.asarray(vehicle.start, dtype=float)
+            nodes: list[tuple[object, object]] = [(start, start)]
+            warm = [(start, start)]
+            length: object = 0.0
+            for point, loiter in zip(layout.points, layout.loiters, strict=True):
+                if loiter is None:
+                    symbol = ca.DM(self.origin) + self.length * z[slot:slot + 2]
+                    guess.extend((point - self.origin) / self.length)
+                    slot += 2
+                    nodes.append((symbol, symbol))
+                    warm.append((point, point))
+                    continue
+                centre, radius, sweep = loiter
+                arc = circle_arc(centre, radius, math.atan2(*(point - centre)[::-1]), sweep)
+                length = length + path_length(arc)
+                self.fixed += collected_information(mission.sensor, arc, vehicle.gain,
+                                                    targets, k)
+                nodes.append((arc[0], arc[-1]))
+                warm.append((arc[0], arc[-1]))
+            if vehicle.end is not None:
+                end = np.asarray(vehicle.end, dtype=float)
+                nodes.append((end, end))
+                warm.append((end, end))
+            for leg in range(len(nodes) - 1):
+                a, b = nodes[leg][1], nodes[leg + 1][0]
+                if isinstance(a, np.ndarray) and isinstance(b, np.ndarray):
+                    length = length + float(np.hypot(*(b - a)))
+                    self.fixed += collected_information(mission.sensor, np.vstack([a, b]),
+                                                        vehicle.gain, targets, k)
+                    continue
+                dx, dy = b[0] - a[0], b[1] - a[1]
+                leg_length = ca.sqrt(dx * dx + dy * dy + (_LEG_SMOOTHING * self.length) ** 2)
+                length = length + leg_length
+                near = self._pairs(warm[leg][1], warm[leg + 1][0], reach, vehicle.gain, n)
+                if len(near):
+                    gathered = straight_information(mission.sensor, a[0], a[1], dx, dy,
+                                                    leg_length, targets[near], k[near],
+                                                    ca.DM(eps[near] ** 2))
+                    information[near.tolist()] += vehicle.gain * gathered
+            times.append(length / vehicle.speed / self.time)
+        x = ca.vertcat(z, tau)
+        start_times = ca.Function("times", [z], [ca.vertcat(*times)])(guess)
+        self.x0 = np.r_[guess, float(np.max(np.asarray(start_times)))]
+        self.correction = ca.SX.sym("c", n)
+        share = (information + ca.DM(self.fixed)) / ca.DM(required)
+        self._collected = ca.Function("collected", [x], [share * ca.DM(required)])
+        # Saturated, in logarithms: a target passed very close collects 1e5 times its
+        # requirement, and even with the constraint slack, its yield's curvature would enter
+        # the barrier's Newton steps; -log(1/s + 1/cap) is monotone in s, flat beyond the cap.
+        saturated = -ca.log(1.0 / (self.correction * share) + 1.0 / _SATURATION)
+        g = ca.vertcat(saturated, *[tau - t for t in times])
+        objective = tau + IDLE_WEIGHT * ca.sum1(ca.vertcat(*times)) / len(times)
+        floor = -math.log(1.0 / (1.0 + margin) + 1.0 / _SATURATION)  # i.e. s >= 1 + margin
+        self.lbg = np.r_[np.full(n, floor), np.zeros(len(times))]
+        self._nlp = {"x": x, "f": objective, "g": g, "p": self.correction}
+        self._solvers: dict[tuple[int, float | None], ca.Function] = {}
+
+    def _pairs(self, a: np.ndarray, b: np.ndarray, reach: np.ndarray, gain: float,
+               n: int) -> np.ndarray:
+        """Targets whose yield along the leg a -> b enters the program (see _PAIR_REACH)."""
+        everything = np.arange(n)
+        if n * sum(len(layout.points) + 1 for layout in self.layouts) <= _ALL_PAIRS:
+            return everything
+        targets = self.mission.positions
+        offset, step = targets - a, b - a
+        along = np.clip(offset @ step / max(float(step @ step), 1e-300), 0.0, 1.0)
+        distance = np.hypot(*(offset - along[:, None] * step).T)
+        share = gain * segment_integrals(self.mission.sensor, a, b, targets,
+                                         self.mission.visibility)[0] / self.mission.required
+        return everything[(distance <= reach) | (share >= _PAIR_FLOOR)]
+
+    def solve(self, x0: np.ndarray, correction: np.ndarray, *, max_iter: int,
+              max_wall_time: float | None) -> tuple[np.ndarray, str, int]:
+        """IPOPT from x0: the last iterate, its return status and its iteration count."""
+        options = dict(_IPOPT, **{"ipopt.max_iter": int(max_iter)})
+        if max_wall_time is not None:
+            options["ipopt.max_wall_time"] = float(max_wall_time)
+        solver = ca.nlpsol("polish", "ipopt", self._nlp, options)
+        box = np.r_[np.full(len(x0) - 1, _TRUST_BOX), np.inf]
+        solution = solver(x0=x0, p=correction, lbg=self.lbg, ubg=np.inf,
+                          lbx=np.maximum(x0 - box, np.r_[np.full(len(x0) - 1, -np.inf), 0.0]),
+                          ubx=x0 + box)
+        stats = solver.stats()
+        x = np.asarray(solution["x"], dtype=float).ravel()
+        if not np.isfinite(x).all():
+            x = x0
+        return x, str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0))
+
+    def collected(self, x: np.ndarray) -> np.ndarray:
+        """Nats per target that the program's model says the polylines at x collect."""
+        return np.asarray(self._collected(x), dtype=float).ravel()
+
+    def tours(self, x: np.ndarray, tours: tuple[Tour, ...]) -> list[Tour]:
+        """The tours flown through the turning points at x (Dubins curves for a turn radius)."""
+        points = self.origin + self.length * x[:-1].reshape(-1, 2)
+        result, slot = [], 0
+        for vehicle, layout, tour in zip(self.mission.vehicles, self.layouts, tours,
+                                         strict=True):
+            turning = layout.points.copy()
+            free = layout.free
+            turning[free] = points[slot:slot + int(free.sum())]
+            slot += int(free.sum())
+            path = tour_path(np.asarray(vehicle.start), turning, layout.loiters,
+                             turn_radius=vehicle.turn_radius, start_heading=vehicle.heading,
+                             end=None if vehicle.end is None else np.asarray(vehicle.end))
+            result.append(Tour(vehicle.id, path, tour.target_ids))
+        return result

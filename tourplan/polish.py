@@ -48,9 +48,11 @@ log = logging.getLogger("tourplan")
 REGULARISATION = 1e-2
 # Weight of the mean vehicle time beside tau: without it a vehicle that does not finish last
 # has no reason to stop early, and its points drift.
-IDLE_WEIGHT = 1e-2
-# Solves after the first, each with requirements corrected by what the flown paths collect.
-_CORRECTIONS = 3
+IDLE_WEIGHT = 0.1
+# Solves per phase: each from the best verified point of the one before (while t_f falls by
+# more than _GAIN), or with requirements corrected by what the flown paths collect.
+_SOLVES = 5
+_GAIN = 1e-3
 # IPOPT iterations of one solve when only the clock bounds the polish.
 _SOLVE_ITERATIONS = 500
 # Leg lengths are sqrt(|dx|^2 + delta^2), delta in units of the length scale: smooth where
@@ -70,9 +72,12 @@ _SATURATION = 10.0
 # Each solve keeps every point within this many length units (the input's t_f times the
 # fastest speed) of where it started: a trust region against Newton steps that would carry a
 # tour across the mission, from where IPOPT does not come back.
-_TRUST_BOX = 0.05
-_IPOPT = {"ipopt.hessian_approximation": "limited-memory", "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-8,
-          "ipopt.constr_viol_tol": 1e-9}
+_TRUST_BOX = 0.1
+_IPOPT = {"ipopt.hessian_approximation": "limited-memory", "ipopt.print_level": 0,
+          "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-6,
+          "ipopt.constr_viol_tol": 1e-9, "ipopt.acceptable_tol": 1.0,
+          "ipopt.acceptable_iter": 10, "ipopt.acceptable_obj_change_tol": 1e-5,
+          "ipopt.acceptable_constr_viol_tol": 1e-5}
 
 
 @dataclass(frozen=True)
@@ -135,34 +140,50 @@ def polish(mission: Mission, plan: Plan, *, stop: Stop, margin: float = 1e-4) ->
 
     if before <= 0 or not any(layout.free.any() for layout in layouts):
         return result(plan, "nothing to move", 0, 0)
-    program = _Program(mission, plan, layouts, margin=margin)
+    best, status, iterations, solves = _descend(mission, plan, layouts, stop, margin)
+    return result(best, status, iterations, solves)
+
+
+def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
+             margin: float) -> tuple[Plan, str, int, int]:
+    """Solves from the plan's points, each from the best verified point so far (a new trust
+    region), while they gain; a solve whose paths do not verify is followed by one with
+    corrected requirements. Returns the best plan (the input when none verified faster), the
+    last IPOPT status, and the iterations and solves spent."""
+    try:
+        program = _Program(mission, plan, layouts, margin=margin)
+    except RuntimeError as error:
+        return plan, f"error: {error}", 0, 0
     best, status, iterations, solves = plan, "not solved", 0, 0
-    x = program.x0
+    x = start = program.x0
     correction = np.ones(len(mission.targets))
-    for _ in range(1 + _CORRECTIONS):
+    for _ in range(_SOLVES):
         allowed = stop.grant(min(_SOLVE_ITERATIONS, stop.remaining_iterations()))
         seconds = stop.remaining_seconds()
         if allowed == 0 or seconds <= 0:
             break
         try:
-            x, status, used = program.solve(x, correction, max_iter=allowed,
-                                            max_wall_time=seconds if clocked else None)
+            x, status, used = program.solve(start, correction, max_iter=allowed,
+                                            max_wall_time=seconds if stop.clocked else None)
         except RuntimeError as error:  # IPOPT could not even start: keep what we have
-            status = f"error: {error}"
-            break
+            return best, f"error: {error}", iterations, solves
         iterations += used
         solves += 1
         candidate = make_plan(mission, program.tours(x, plan.tours))
-        if candidate.ok and candidate.mission_time < best.mission_time:
-            best = candidate
         if candidate.ok:
-            break
+            gained = candidate.mission_time < best.mission_time * (1 - _GAIN)
+            if candidate.mission_time < best.mission_time:
+                best = candidate
+            if not gained:
+                break
+            start = x
+            continue
         # The flown paths collect less than the model said: ask that much more of the model.
         model = program.collected(x)
         ratio = np.clip(model / np.maximum(candidate.verification.collected, 1e-300), 1.0, 2.0)
         short = ~candidate.verification.satisfied
         correction[short] *= ratio[short] * (1 + 10 * margin)
-    return result(best, status, iterations, solves)
+    return best, status, iterations, solves
 
 
 def _layout(mission: Mission, tour: Tour) -> _Layout:

@@ -53,6 +53,9 @@ IDLE_WEIGHT = 0.1
 # more than _GAIN), or with requirements corrected by what the flown paths collect.
 _SOLVES = 5
 _GAIN = 1e-3
+# The starting correction c_j = verified / model makes up for at most this much (the rate's
+# regularisation costs a pass at the pass radius about 1.5e-4).
+_START_CORRECTION = 1e-2
 # IPOPT iterations of one solve when only the clock bounds the polish.
 _SOLVE_ITERATIONS = 500
 # Leg lengths are sqrt(|dx|^2 + delta^2), delta in units of the length scale: smooth where
@@ -156,7 +159,10 @@ def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
         return plan, f"error: {error}", 0, 0
     best, status, iterations, solves = plan, "not solved", 0, 0
     x = start = program.x0
-    correction = np.ones(len(mission.targets))
+    # The regularised model undercounts passes that come close: start from what the plan
+    # really collects, so that its points are (nearly) feasible in the program.
+    correction = np.clip(plan.verification.collected / np.maximum(program.collected(x), 1e-300),
+                         1.0, 1.0 + _START_CORRECTION)
     for _ in range(_SOLVES):
         allowed = stop.grant(min(_SOLVE_ITERATIONS, stop.remaining_iterations()))
         seconds = stop.remaining_seconds()
@@ -170,6 +176,9 @@ def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
         iterations += used
         solves += 1
         candidate = make_plan(mission, program.tours(x, plan.tours))
+        log.debug("polish: solve %d, %s after %d iterations: t_f %.6g s, worst margin %.3g",
+                  solves, status, used, candidate.mission_time,
+                  candidate.verification.worst_margin)
         if candidate.ok:
             gained = candidate.mission_time < best.mission_time * (1 - _GAIN)
             if candidate.mission_time < best.mission_time:

@@ -1,0 +1,130 @@
+"""The polish: turning points re-optimised against the information yields, verified."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tourplan import Mission, Sensor, Target, Vehicle
+from tourplan.planner import plan
+from tourplan.polish import PolishResult, _layout, _Program, polish
+from tourplan.refine import tour_path
+from tourplan.stop import Stop
+from tourplan.tours import Tour, make_plan
+
+
+def dense_mission(seed: int = 7, *, sensor: Sensor = Sensor.LOW_SNR, n: int = 40,
+                  side: float = 150.0) -> Mission:
+    """Targets whose disks overlap into one cluster (k 10-18 m in a 150 m square), two drones
+    at 10 m/s starting 200 m away: the planner's t_f there varies by several % with its seed."""
+    rng = np.random.default_rng(seed)
+    xy = rng.uniform(0.0, side, (n, 2))
+    targets = tuple(Target(f"t{i}", *xy[i], k=float(rng.uniform(10, 18)),
+                           info=float(rng.uniform(0.5, 2.0))) for i in range(n))
+    vehicles = (Vehicle("a", -200.0, side / 2, speed=10.0, bandwidth=1.0),
+                Vehicle("b", -200.0, side / 2 + 5, speed=10.0, bandwidth=1.0))
+    return Mission(targets, vehicles, sensor)
+
+
+def _pair(sensor: Sensor) -> Mission:
+    """Two targets 6 m apart whose pass disks (5 m) overlap: one pass between them serves both."""
+    return Mission((Target("a", 30.0, 3.0, k=3.0, info=1.0),
+                    Target("b", 30.0, -3.0, k=3.0, info=1.0)),
+                   (Vehicle("v", 0.0, 0.0, speed=1.0, bandwidth=1.0),), sensor)
+
+
+def _small(seed: int, sensor: Sensor, *, turn_radius: float = 0.0) -> Mission:
+    rng = np.random.default_rng(seed)
+    targets = tuple(Target(f"t{i}", *rng.uniform(0, 40, 2), k=float(rng.uniform(1.5, 4)),
+                           info=float(rng.uniform(0.5, 2))) for i in range(6))
+    vehicles = (Vehicle("v", 0.0, 0.0, speed=1.0, bandwidth=1.0, turn_radius=turn_radius),
+                Vehicle("w", 40.0, 0.0, speed=1.5, bandwidth=0.7, end=(40.0, 0.0)))
+    return Mission(targets, vehicles, sensor)
+
+
+@pytest.mark.parametrize("sensor", list(Sensor))
+def test_one_pass_between_overlapping_disks_serves_both(sensor):
+    """Where the planner turns into both disks, the polish flies one straight pass between."""
+    mission = _pair(sensor)
+    before = plan(mission, time_limit=5.0, iterations=20)
+    result = polish(mission, before, stop=Stop(iterations=300))
+    assert result.accepted and result.plan.ok
+    assert result.t_f_after <= 0.99 * result.t_f_before
+    assert result.t_f_after == result.plan.mission_time
+    np.testing.assert_allclose(result.plan.tours[0].points[:, 1], 0.0, atol=0.05)
+
+
+@pytest.mark.parametrize("sensor", list(Sensor))
+@pytest.mark.parametrize("seed", [0, 1])
+def test_never_worse_and_verified(sensor, seed):
+    """Whatever IPOPT does, the plan returned verifies and is no slower than the input."""
+    mission = _small(seed, sensor)
+    before = plan(mission, time_limit=5.0, iterations=20)
+    result = polish(mission, before, stop=Stop(iterations=200))
+    assert isinstance(result, PolishResult)
+    assert result.plan.ok
+    assert result.plan.mission_time <= before.mission_time
+    assert result.accepted == (result.plan is not before)
+    if result.accepted:
+        assert result.plan.solver["polish"]["t_f_after"] == result.plan.mission_time
+
+
+def test_turn_radius_tours_fly_dubins_curves_through_the_polished_points():
+    """A turn-radius vehicle's tour is re-flown by Dubins curves and still judged by verify."""
+    mission = _small(2, Sensor.LOW_SNR, turn_radius=2.0)
+    before = plan(mission, time_limit=5.0, iterations=20)
+    result = polish(mission, before, stop=Stop(iterations=200))
+    assert result.plan.ok and result.plan.mission_time <= before.mission_time
+    assert len(result.plan.tours[0].points) > len(result.plan.tours[0].target_ids) + 1
+
+
+def test_an_iteration_budget_gives_identical_output_twice():
+    """With iterations only, two polishes of one plan give the same points to the bit."""
+    mission = _small(3, Sensor.LOW_SNR)
+    before = plan(mission, time_limit=5.0, iterations=20)
+    first = polish(mission, before, stop=Stop(iterations=150))
+    second = polish(mission, before, stop=Stop(iterations=150))
+    assert first.wall_s == 0.0  # the clock is not read
+    assert (first.status, first.iterations) == (second.status, second.iterations)
+    for a, b in zip(first.plan.tours, second.plan.tours, strict=True):
+        np.testing.assert_array_equal(a.points, b.points)
+
+
+def test_iterations_spent_come_out_of_the_budget():
+    """The IPOPT iterations granted are counted as used on the Stop."""
+    mission = _pair(Sensor.LOW_SNR)
+    stop = Stop(iterations=7)
+    result = polish(mission, plan(mission, time_limit=5.0, iterations=20), stop=stop)
+    assert stop.used == 7 and result.iterations <= 7
+    assert result.plan.ok
+
+
+def test_nothing_to_move_returns_the_input():
+    """A plan with no free turning point (the vehicle flies start -> fixed end) is kept."""
+    mission = Mission((Target("a", 5.0, 0.5, k=2.0, info=1.0),),
+                      (Vehicle("v", 0.0, 0.0, speed=1.0, bandwidth=1.0, end=(10.0, 0.0)),))
+    before = make_plan(mission, [Tour("v", [(0.0, 0.0), (10.0, 0.0)], ("a",))])
+    result = polish(mission, before, stop=Stop(iterations=50))
+    assert result.plan is before and not result.accepted
+    assert result.status == "nothing to move"
+
+
+def test_loiters_are_read_back_and_kept_as_they_were():
+    """A loiter circle in a polyline is recognised, and the program's starting point flies
+    the input's path again exactly."""
+    mission = Mission((Target("a", 10.0, 0.0, k=1.0, info=30.0),
+                       Target("b", 20.0, 5.0, k=2.0, info=1.0)),
+                      (Vehicle("v", 0.0, 0.0, speed=1.0, bandwidth=1.0),), Sensor.SHANNON)
+    turning = np.array([[9.5, 0.0], [19.0, 3.5]])
+    loiter = (np.array([10.0, 0.0]), 0.5, 9.0)
+    points = tour_path(np.zeros(2), turning, [loiter, None])
+    tour = Tour("v", points, ("a", "b"))
+    layout = _layout(mission, tour)
+    np.testing.assert_allclose(layout.points, turning, atol=1e-12)
+    assert layout.loiters[1] is None
+    np.testing.assert_allclose(layout.loiters[0][0], loiter[0])
+    np.testing.assert_allclose(layout.loiters[0][1:], loiter[1:], rtol=1e-9)
+    before = make_plan(mission, [tour])
+    program = _Program(mission, before, [layout], margin=1e-4)
+    np.testing.assert_allclose(program.tours(program.x0, before.tours)[0].points, points,
+                               atol=1e-9)

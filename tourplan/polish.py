@@ -53,9 +53,9 @@ IDLE_WEIGHT = 0.1
 # more than _GAIN), or with requirements corrected by what the flown paths collect.
 _SOLVES = 5
 _GAIN = 1e-3
-# The starting correction c_j = verified / model makes up for at most this much (the rate's
-# regularisation costs a pass at the pass radius about 1.5e-4).
-_START_CORRECTION = 1e-2
+# The starting correction c_j = verified / model of a tight target makes up for at most this
+# much: the rate's regularisation costs a pass at the pass radius about 1.5e-4.
+_START_CORRECTION = 1e-3
 # IPOPT iterations of one solve when only the clock bounds the polish.
 _SOLVE_ITERATIONS = 500
 # Leg lengths are sqrt(|dx|^2 + delta^2), delta in units of the length scale: smooth where
@@ -159,10 +159,12 @@ def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
         return plan, f"error: {error}", 0, 0
     best, status, iterations, solves = plan, "not solved", 0, 0
     x = start = program.x0
-    # The regularised model undercounts passes that come close: start from what the plan
+    # The regularised model undercounts passes: where the plan is tight, start from what it
     # really collects, so that its points are (nearly) feasible in the program.
-    correction = np.clip(plan.verification.collected / np.maximum(program.collected(x), 1e-300),
-                         1.0, 1.0 + _START_CORRECTION)
+    verified = plan.verification
+    correction = np.where(verified.ratios < 1 + 10 * margin, np.clip(
+        verified.collected / np.maximum(program.collected(x), 1e-300), 1.0,
+        1.0 + _START_CORRECTION), 1.0)
     for _ in range(_SOLVES):
         allowed = stop.grant(min(_SOLVE_ITERATIONS, stop.remaining_iterations()))
         seconds = stop.remaining_seconds()
@@ -187,11 +189,14 @@ def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
                 break
             start = x
             continue
-        # The flown paths collect less than the model said: ask that much more of the model.
+        # The flown paths collect less than the model says: ask that much more of the model
+        # (c_j = verified / model there), from where this solve ended.
         model = program.collected(x)
-        ratio = np.clip(model / np.maximum(candidate.verification.collected, 1e-300), 1.0, 2.0)
         short = ~candidate.verification.satisfied
-        correction[short] *= ratio[short] * (1 + 10 * margin)
+        verified_share = candidate.verification.collected / np.maximum(model, 1e-300)
+        correction[short] = np.clip(np.minimum(correction, verified_share)[short]
+                                    * (1 - 10 * margin), 0.5, None)
+        start = x
     return best, status, iterations, solves
 
 
@@ -385,11 +390,19 @@ class _Program:
 
     def solve(self, x0: np.ndarray, correction: np.ndarray, *, max_iter: int,
               max_wall_time: float | None) -> tuple[np.ndarray, str, int]:
-        """IPOPT from x0: the last iterate, its return status and its iteration count."""
-        options = dict(_IPOPT, **{"ipopt.max_iter": int(max_iter)})
+        """IPOPT from x0: the last iterate, its return status and its iteration count.
+
+        Building a solver costs about as much as a hundred iterations, so solvers are kept,
+        with the wall limit rounded down to a power of two to be found again."""
         if max_wall_time is not None:
-            options["ipopt.max_wall_time"] = float(max_wall_time)
-        solver = ca.nlpsol("polish", "ipopt", self._nlp, options)
+            max_wall_time = 2.0 ** math.floor(math.log2(max_wall_time))
+        key = (int(max_iter), max_wall_time)
+        if key not in self._solvers:
+            options = dict(_IPOPT, **{"ipopt.max_iter": key[0]})
+            if max_wall_time is not None:
+                options["ipopt.max_wall_time"] = max_wall_time
+            self._solvers[key] = ca.nlpsol("polish", "ipopt", self._nlp, options)
+        solver = self._solvers[key]
         box = np.r_[np.full(len(x0) - 1, _TRUST_BOX), np.inf]
         solution = solver(x0=x0, p=correction, lbg=self.lbg, ubg=np.inf,
                           lbx=np.maximum(x0 - box, np.r_[np.full(len(x0) - 1, -np.inf), 0.0]),

@@ -165,22 +165,25 @@ def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
     correction = np.where(verified.ratios < 1 + 10 * margin, np.clip(
         verified.collected / np.maximum(program.collected(x), 1e-300), 1.0,
         1.0 + _START_CORRECTION), 1.0)
+    overhead = program.overhead(x, verified.path_lengths)
     for _ in range(_SOLVES):
         allowed = stop.grant(min(_SOLVE_ITERATIONS, stop.remaining_iterations()))
         seconds = stop.remaining_seconds()
         if allowed == 0 or seconds <= 0:
             break
         try:
-            x, status, used = program.solve(start, correction, max_iter=allowed,
+            x, status, used = program.solve(start, correction, overhead, max_iter=allowed,
                                             max_wall_time=seconds if stop.clocked else None)
         except RuntimeError as error:  # IPOPT could not even start: keep what we have
             return best, f"error: {error}", iterations, solves
         iterations += used
         solves += 1
         candidate = make_plan(mission, program.tours(x, plan.tours))
-        log.debug("polish: solve %d, %s after %d iterations: t_f %.6g s, worst margin %.3g",
-                  solves, status, used, candidate.mission_time,
-                  candidate.verification.worst_margin)
+        overhead = program.overhead(x, candidate.verification.path_lengths)
+        log.debug("polish: solve %d, %s after %d iterations: vehicle times %s s (model %s), "
+                  "worst margin %.3g", solves, status, used,
+                  np.round(candidate.verification.path_times, 4),
+                  np.round(x[-1] * program.time, 4), candidate.verification.worst_margin)
         if candidate.ok:
             gained = candidate.mission_time < best.mission_time * (1 - _GAIN)
             if candidate.mission_time < best.mission_time:
@@ -313,7 +316,7 @@ class _Program:
         tau = ca.SX.sym("tau")
         guess, slot = [], 0
         information = ca.SX.zeros(n)
-        times = []
+        lengths = []
         self.fixed = np.zeros(n)
         for vehicle, layout in zip(mission.vehicles, layouts, strict=True):
             # Nodes along the tour: (entry, exit), symbolic where free, and their guesses.
@@ -356,10 +359,15 @@ class _Program:
                                                     leg_length, targets[near], k[near],
                                                     ca.DM(eps[near] ** 2))
                     information[near.tolist()] += vehicle.gain * gathered
-            times.append(length / vehicle.speed / self.time)
+            lengths.append(length)
         x = ca.vertcat(z, tau)
-        start_times = ca.Function("times", [z], [ca.vertcat(*times)])(guess)
-        self.x0 = np.r_[guess, float(np.max(np.asarray(start_times)))]
+        self.x0 = np.r_[guess, 1.0]  # the model's times are the plan's (see `overhead`)
+        self._lengths = ca.Function("lengths", [x], [ca.vertcat(*lengths)])
+        # Metres the flown path has beyond the model's polyline (Dubins curves), per vehicle.
+        extra = ca.SX.sym("extra", len(lengths))
+        times = [(length + extra[v]) / vehicle.speed / self.time
+                 for v, (length, vehicle) in enumerate(zip(lengths, mission.vehicles,
+                                                           strict=True))]
         self.correction = ca.SX.sym("c", n)
         share = (information + ca.DM(self.fixed)) / ca.DM(required)
         self._collected = ca.Function("collected", [x], [share * ca.DM(required)])
@@ -371,7 +379,7 @@ class _Program:
         objective = tau + IDLE_WEIGHT * ca.sum1(ca.vertcat(*times)) / len(times)
         floor = -math.log(1.0 / (1.0 + margin) + 1.0 / _SATURATION)  # i.e. s >= 1 + margin
         self.lbg = np.r_[np.full(n, floor), np.zeros(len(times))]
-        self._nlp = {"x": x, "f": objective, "g": g, "p": self.correction}
+        self._nlp = {"x": x, "f": objective, "g": g, "p": ca.vertcat(self.correction, extra)}
         self._solvers: dict[tuple[int, float | None], ca.Function] = {}
 
     def _pairs(self, a: np.ndarray, b: np.ndarray, reach: np.ndarray, gain: float,
@@ -388,7 +396,8 @@ class _Program:
                                          self.mission.visibility)[0] / self.mission.required
         return everything[(distance <= reach) | (share >= _PAIR_FLOOR)]
 
-    def solve(self, x0: np.ndarray, correction: np.ndarray, *, max_iter: int,
+    def solve(self, x0: np.ndarray, correction: np.ndarray, overhead: np.ndarray, *,
+              max_iter: int,
               max_wall_time: float | None) -> tuple[np.ndarray, str, int]:
         """IPOPT from x0: the last iterate, its return status and its iteration count.
 
@@ -404,7 +413,7 @@ class _Program:
             self._solvers[key] = ca.nlpsol("polish", "ipopt", self._nlp, options)
         solver = self._solvers[key]
         box = np.r_[np.full(len(x0) - 1, _TRUST_BOX), np.inf]
-        solution = solver(x0=x0, p=correction, lbg=self.lbg, ubg=np.inf,
+        solution = solver(x0=x0, p=np.r_[correction, overhead], lbg=self.lbg, ubg=np.inf,
                           lbx=np.maximum(x0 - box, np.r_[np.full(len(x0) - 1, -np.inf), 0.0]),
                           ubx=x0 + box)
         stats = solver.stats()
@@ -412,6 +421,11 @@ class _Program:
         if not np.isfinite(x).all():
             x = x0
         return x, str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0))
+
+    def overhead(self, x: np.ndarray, flown: np.ndarray) -> np.ndarray:
+        """Metres per vehicle that the paths flown (lengths `flown`) have beyond the model's
+        polylines at x: a constant in the next solve, so that its times are the flown ones."""
+        return flown - np.asarray(self._lengths(x), dtype=float).ravel()
 
     def collected(self, x: np.ndarray) -> np.ndarray:
         """Nats per target that the program's model says the polylines at x collect."""

@@ -13,13 +13,15 @@ nonlinear program whose constraints are the information itself:
 
 with the yields of `tourplan.nlp.straight_information` (exact derivatives, the rate's r -> 0
 singularity smoothed at eps_j = REGULARISATION x min(k_j, pass radius_j), as the baseline
-does), solved by IPOPT from the planner's points. Loiters stay fixed circles whose length and
+does), saturated in logarithms (see _Program), solved by IPOPT with a limited-memory Hessian
+inside a trust region, from the planner's points. Loiters stay fixed circles whose length and
 information are constants. Turn-radius vehicles are optimised as free-turn polylines and then
-fly Dubins curves through their points (`tourplan.refine.tour_path`). c_j starts at 1; when the
-flown paths collect less than the model says (Dubins curves, the shannon quadrature, pruned
-pairs), c_j is corrected by model / verified and the program is solved again (defect
-correction). The integrator is the only judge: a result is kept only when it verifies and its
-t_f is below the input's, so a failed or stalled solve never costs a plan.
+fly Dubins curves through their points (`tourplan.refine.tour_path`); the curves' extra length
+enters the next solve as a constant. c_j is 1, except where the plan is tight (there it starts
+at verified / model); when the flown paths collect less than the model says (Dubins curves, the
+shannon quadrature, pruned pairs), c_j becomes verified / model and the program is solved
+again (defect correction). The integrator is the only judge: a result is kept only when it
+verifies and its t_f is below the input's, so a failed or stalled solve never costs a plan.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -49,8 +51,8 @@ REGULARISATION = 1e-2
 # Weight of the mean vehicle time beside tau: without it a vehicle that does not finish last
 # has no reason to stop early, and its points drift.
 IDLE_WEIGHT = 0.1
-# Solves per phase: each from the best verified point of the one before (while t_f falls by
-# more than _GAIN), or with requirements corrected by what the flown paths collect.
+# Solves at most: each from where the one before ended, while t_f falls by more than _GAIN
+# or (after paths that do not verify) with requirements corrected by what they collect.
 _SOLVES = 5
 _GAIN = 1e-3
 # The starting correction c_j = verified / model of a tight target makes up for at most this
@@ -90,18 +92,16 @@ class PolishResult:
 
     plan: Plan
     accepted: bool
-    status: str
+    status: str  # IPOPT's return status, "error: ..." or "nothing to move"
     t_f_before: float
     t_f_after: float
-    iterations: int
+    iterations: int  # IPOPT iterations, over all solves
     solves: int
-    wall_s: float
+    wall_s: float  # 0 under an iteration budget alone (the clock is not read)
 
     def stats(self) -> dict:
         """The record without the plan, for plan.json's solver section."""
-        record = asdict(self)
-        del record["plan"]
-        return record
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "plan"}
 
 
 @dataclass
@@ -132,11 +132,9 @@ def polish(mission: Mission, plan: Plan, *, stop: Stop, margin: float = 1e-4) ->
         record = PolishResult(best, best is not plan, status, before, best.mission_time,
                               iterations, solves, wall)
         if best is not plan:
-            record = PolishResult(
-                make_plan(mission, best.tours, clusters=plan.clusters,
-                          disk_radii=plan.disk_radii,
-                          solver={**plan.solver, "polish": record.stats()}),
-                *list(asdict(record).values())[1:])
+            record = replace(record, plan=make_plan(
+                mission, best.tours, clusters=plan.clusters, disk_radii=plan.disk_radii,
+                solver={**plan.solver, "polish": record.stats()}))
         log.info("polish: %s, t_f %.6g -> %.6g s in %d IPOPT iterations", status, before,
                  record.t_f_after, iterations)
         return record
@@ -318,6 +316,7 @@ class _Program:
         information = ca.SX.zeros(n)
         lengths = []
         self.fixed = np.zeros(n)
+        self._every_pair = n * sum(len(layout.points) + 1 for layout in layouts) <= _ALL_PAIRS
         for vehicle, layout in zip(mission.vehicles, layouts, strict=True):
             # Nodes along the tour: (entry, exit), symbolic where free, and their guesses.
             start = np.asarray(vehicle.start, dtype=float)
@@ -386,7 +385,7 @@ class _Program:
                n: int) -> np.ndarray:
         """Targets whose yield along the leg a -> b enters the program (see _PAIR_REACH)."""
         everything = np.arange(n)
-        if n * sum(len(layout.points) + 1 for layout in self.layouts) <= _ALL_PAIRS:
+        if self._every_pair:
             return everything
         targets = self.mission.positions
         offset, step = targets - a, b - a

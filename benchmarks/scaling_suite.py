@@ -60,11 +60,11 @@ def measure(targets: int, vehicles: int, time_limit: float, seed: int) -> dict:
     verify_s = time.perf_counter() - began
     verify_peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    routing = result.solver.get("routing", {})
+    routing = result.solver.routing.to_dict()
     return {"wall_s": wall, "verify_s": verify_s, "verify_peak_mb": verify_peak / 2**20,
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
             "mission_time": result.mission_time, "verified": bool(check.ok),
-            "routing_wall_s": routing.get("wall_s"), "repairs": result.solver.get("repairs")}
+            "routing_wall_s": routing.get("wall_s"), "repairs": result.solver.repairs}
 
 
 def _limit_memory() -> None:

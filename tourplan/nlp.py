@@ -11,15 +11,29 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .mission import Sensor
+from .geometry import pass_radii
+from .mission import Mission, Sensor
 
-__all__ = ["ca", "sinc", "rate", "straight_information", "arc_information"]
+__all__ = ["ca", "REGULARISATION", "regularisation", "sinc", "rate", "straight_information",
+           "arc_information"]
+
+# eps_j / min(k_j, pass radius_j): the smoothing of the rate's r -> 0 singularity. A pass at
+# the pass radius then collects 1.5 eps^2/d^2 = 1.5e-4 less than the exact model says.
+REGULARISATION = 1e-2
 
 # Gauss-Legendre points per side of the closest point for the shannon rate along a straight
 # leg (graded towards it; 8 a side are within 1e-3 of the exact integral).
 GRADED_POINTS = 8
 _GRADED_X, _GRADED_W = np.polynomial.legendre.leggauss(GRADED_POINTS)
 _GRADED_POINTS, _GRADED_WEIGHTS = 0.5 * (_GRADED_X + 1.0), 0.5 * _GRADED_W
+
+
+def regularisation(mission: Mission) -> np.ndarray:
+    """eps_j in metres: REGULARISATION x min(k_j, pass radius_j) for the fleet's largest gain
+    (k_j where no pass suffices)."""
+    passes = pass_radii(mission, max(v.gain for v in mission.vehicles))
+    k = mission.visibility
+    return REGULARISATION * np.where(passes > 0, np.minimum(k, passes), k)
 
 
 def sinc(x: ca.SX) -> ca.SX:

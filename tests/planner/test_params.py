@@ -16,7 +16,8 @@ def test_iterations_replace_the_clock():
 
 @pytest.mark.parametrize("bad", [{"time_limit": 0}, {"time_limit": float("nan")},
                                  {"iterations": 0}, {"iterations": 2.5}, {"seed": 1.5},
-                                 {"loiter_radius": -1.0}, {"time_limit": "10"}])
+                                 {"loiter_radius": -1.0}, {"time_limit": "10"},
+                                 {"polish": 1}])
 def test_bad_settings_are_refused(bad):
     """A setting that cannot run is a ValueError naming it."""
     with pytest.raises(ValueError, match=next(iter(bad))):
@@ -27,7 +28,7 @@ def test_settings_are_recorded_as_given():
     """to_dict is what plan.json's solver block carries."""
     assert PlannerParams(seed=3, iterations=7).to_dict() == {
         "time_limit": 10.0, "iterations": 7, "seed": 3, "loiter_radius": None,
-        "keep_best_on_interrupt": False}
+        "keep_best_on_interrupt": False, "polish": True}
 
 
 def test_params_and_keywords_do_not_mix(two_targets):

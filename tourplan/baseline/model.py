@@ -14,12 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mission import Mission
+from ..nlp import REGULARISATION, regularisation
 from ..sensing import approach_radius, pass_radius
 
 __all__ = ["REGULARISATION", "MARGIN", "Scaling", "scaling", "radii", "regularisation"]
 
-# eps_j / min(k_j, pass radius_j): the smoothing of the rate's r -> 0 singularity.
-REGULARISATION = 1e-2
 # Requirement factor in the NLP: I_j >= required_j (1 + MARGIN), so that the re-integrated
 # polyline verifies at the spec's 1e-6.
 MARGIN = 1e-4
@@ -55,10 +54,3 @@ def radii(mission: Mission, gain: float) -> tuple[np.ndarray, np.ndarray]:
     approaches = np.array([approach_radius(mission.sensor, t.k, n)
                            for t, n in zip(mission.targets, needed, strict=True)])
     return passes, approaches
-
-
-def regularisation(mission: Mission) -> np.ndarray:
-    """eps_j in metres: REGULARISATION x min(k_j, pass radius_j) (k_j where no pass suffices)."""
-    passes, _ = radii(mission, max(v.gain for v in mission.vehicles))
-    scale = np.where(passes > 0, np.minimum(mission.visibility, passes), mission.visibility)
-    return REGULARISATION * scale

@@ -20,6 +20,8 @@ class PlannerParams:
     seed: the search's random seed. loiter_radius: circle radius (m) of loiters flown by
         free-turn vehicles (default: half the target's k). keep_best_on_interrupt: on Ctrl-C,
         return the best verified plan found so far instead of raising KeyboardInterrupt.
+        polish: re-optimise the turning points of the best routed plan against the exact
+        information yields (`tourplan.planner.polish`), kept only when verified faster.
     """
 
     time_limit: float = 10.0
@@ -27,6 +29,7 @@ class PlannerParams:
     seed: int = 0
     loiter_radius: float | None = None
     keep_best_on_interrupt: bool = False
+    polish: bool = True
 
     def __post_init__(self) -> None:
         if not (isinstance(self.time_limit, int | float) and self.time_limit > 0
@@ -39,6 +42,8 @@ class PlannerParams:
             raise ValueError(f"iterations must be a positive integer, not {self.iterations!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise ValueError(f"seed must be an integer, not {self.seed!r}")
+        if not isinstance(self.polish, bool):
+            raise ValueError(f"polish must be True or False, not {self.polish!r}")
         if self.loiter_radius is not None and not (self.loiter_radius > 0
                                                    and math.isfinite(self.loiter_radius)):
             raise ValueError(f"loiter_radius must be a positive number of metres, "

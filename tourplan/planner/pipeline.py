@@ -22,7 +22,7 @@ import functools
 import logging
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -39,6 +39,7 @@ from .callbacks import PlanCallbacks
 from .costs import routing_problem
 from .loiters import DiskState, assign_loiters, initial_state
 from .params import PlannerParams
+from .polish import polish
 from .repair import grow_surplus, repair
 from .stats import PlannerStats
 from .tours import order_for_turning, refine_and_verify, use_approach_radii
@@ -56,7 +57,13 @@ _SINGLE_VARIANT_ABOVE = 400
 # depends on the mission (5-7 % apart in t_f on the shipped examples), so small missions try
 # several and keep the fastest verified plan.
 _COST_SHRINKS = (1.0, 0.6, 0.3, 0.0)
-_ROUTING_SHARE = 0.8
+# Routing's share of the time limit; the polish gets what routing and repair leave.
+_ROUTING_SHARE = 0.65
+# The polish (an NLP over every turning point) is for missions up to this size; above it,
+# IPOPT's steps cost more than they find (measured: no gain at 500 targets in 60 s).
+POLISH_MAX_TARGETS = 200
+POLISH_ITERATIONS_PER_ITERATION = 10
+POLISH_MAX_ITERATIONS = 1500
 _EXPECTED_VERIFICATIONS = 4  # refine-verify rounds after routing: first, repairs, growth
 
 
@@ -144,16 +151,42 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> 
     if best is None:
         assert failure is not None
         raise failure
+    result = Plan(mission, tuple(best.tours), best.result, clusters=disks.clusters,
+                  disk_radii=best.state.radii.copy(), bound=bound)
+    polished = None
+    if params.polish and not interrupted and len(mission.targets) <= POLISH_MAX_TARGETS:
+        callbacks.on_phase("polishing on the information yields")
+        try:
+            polished = polish(mission, result, stop=_polish_stop(stop, params))
+        except KeyboardInterrupt:
+            if not params.keep_best_on_interrupt:
+                raise
+            interrupted = True
+        else:
+            result = polished.plan
+            if polished.accepted:
+                callbacks.on_best(result.mission_time)
     wall = time.perf_counter() - started
     stats = PlannerStats(params=params, cost_shrink=best.shrink, variants=number,
                          routing=best.routing, repairs=best.repairs,
-                         growth_rounds=best.grown, stage="refine-and-repair",
-                         interrupted=interrupted, wall_s=wall)
-    log.info("plan: t_f %.6g s after %d repairs, %.2f s", best.result.mission_time,
-             best.repairs, wall)
-    callbacks.on_end(best.result.mission_time)
-    return Plan(mission, tuple(best.tours), best.result, clusters=disks.clusters,
-                disk_radii=best.state.radii.copy(), solver=stats, bound=bound)
+                         growth_rounds=best.grown,
+                         stage="polish" if polished and polished.accepted else "refine-and-repair",
+                         interrupted=interrupted, wall_s=wall,
+                         polish=None if polished is None else polished.stats())
+    log.info("plan: t_f %.6g s after %d repairs, %.2f s", result.mission_time, best.repairs, wall)
+    callbacks.on_end(result.mission_time)
+    return replace(result, solver=stats)
+
+
+def _polish_stop(stop: Stop, params: PlannerParams) -> Stop:
+    """The polish's budget: what is left of the clock, or IPOPT iterations in proportion to
+    the run's iteration budget (POLISH_ITERATIONS_PER_ITERATION each, at most
+    POLISH_MAX_ITERATIONS), so that a fixed budget stays a fixed amount of work."""
+    if stop.clocked:
+        return Stop(seconds=max(1e-3, stop.remaining_seconds()))
+    assert params.iterations is not None
+    return Stop(iterations=min(POLISH_MAX_ITERATIONS,
+                               POLISH_ITERATIONS_PER_ITERATION * params.iterations))
 
 
 def plan_with_confidence(mission: Mission, confidence: float,
@@ -162,8 +195,6 @@ def plan_with_confidence(mission: Mission, confidence: float,
     """A plan that still satisfies targets with uncertain k or position (sigma_k, sigma_pos)
     with probability `confidence`: planned on `estimation.conservative_mission` (lower k,
     higher requirements), then verified and reported against the mission as given."""
-    from dataclasses import replace
-
     from ..estimation import conservative_mission
 
     careful = plan(conservative_mission(mission, confidence), params, callbacks=callbacks,

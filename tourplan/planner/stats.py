@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Any
 
 from .params import PlannerParams
@@ -18,7 +18,9 @@ class PlannerStats:
     many were tried; routing: the winner's routing statistics; repairs / growth_rounds: the
     verify-and-repair rounds that shrank short disks and grew surplus ones; stage: which stage
     produced the returned plan; interrupted: Ctrl-C ended the run early (keep-best);
-    confidence: the `--confidence` it was planned for, if any; wall_s: the whole run.
+    confidence: the `--confidence` it was planned for, if any; polish: what the polish on the
+    information yields did (accepted, status, t_f before and after, IPOPT iterations);
+    wall_s: the whole run.
     """
 
     params: PlannerParams
@@ -32,7 +34,7 @@ class PlannerStats:
     interrupted: bool = False
     confidence: float | None = None
     conservative_required: tuple[float, ...] | None = None
-    extra: dict = field(default_factory=dict)
+    polish: dict | None = None
 
     name = "tourplan"
 
@@ -41,7 +43,7 @@ class PlannerStats:
         record = {"name": self.name, **asdict(self.params), "cost_shrink": self.cost_shrink,
                   "variants": self.variants, "routing": routing, "repairs": self.repairs,
                   "growth_rounds": self.growth_rounds, "stage": self.stage,
-                  "interrupted": self.interrupted, "wall_s": self.wall_s, **self.extra}
+                  "interrupted": self.interrupted, "polish": self.polish, "wall_s": self.wall_s}
         if self.confidence is not None:
             record["confidence"] = self.confidence
             record["conservative_required"] = list(self.conservative_required or ())

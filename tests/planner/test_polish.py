@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from tourplan import Mission, Sensor, Target, Vehicle
+from tourplan.geometry import tour_path
 from tourplan.planner import plan
-from tourplan.polish import PolishResult, _layout, _Program, polish
-from tourplan.refine import tour_path
+from tourplan.planner.polish import PolishResult, _layout, _Program, polish
 from tourplan.stop import Stop
 from tourplan.tours import Tour, make_plan
 
@@ -46,7 +46,7 @@ def _small(seed: int, sensor: Sensor, *, turn_radius: float = 0.0) -> Mission:
 def test_one_pass_between_overlapping_disks_serves_both(sensor):
     """Where the planner turns into both disks, the polish flies one straight pass between."""
     mission = _pair(sensor)
-    before = plan(mission, time_limit=5.0, iterations=20)
+    before = plan(mission, time_limit=5.0, iterations=20, polish=False)
     result = polish(mission, before, stop=Stop(iterations=300))
     assert result.accepted and result.plan.ok
     assert result.t_f_after <= 0.99 * result.t_f_before
@@ -59,20 +59,20 @@ def test_one_pass_between_overlapping_disks_serves_both(sensor):
 def test_never_worse_and_verified(sensor, seed):
     """Whatever IPOPT does, the plan returned verifies and is no slower than the input."""
     mission = _small(seed, sensor)
-    before = plan(mission, time_limit=5.0, iterations=20)
+    before = plan(mission, time_limit=5.0, iterations=20, polish=False)
     result = polish(mission, before, stop=Stop(iterations=200))
     assert isinstance(result, PolishResult)
     assert result.plan.ok
     assert result.plan.mission_time <= before.mission_time
     assert result.accepted == (result.plan is not before)
     if result.accepted:
-        assert result.plan.solver["polish"]["t_f_after"] == result.plan.mission_time
+        assert result.stats()["t_f_after"] == result.plan.mission_time
 
 
 def test_turn_radius_tours_fly_dubins_curves_through_the_polished_points():
     """A turn-radius vehicle's tour is re-flown by Dubins curves and still judged by verify."""
     mission = _small(2, Sensor.LOW_SNR, turn_radius=2.0)
-    before = plan(mission, time_limit=5.0, iterations=20)
+    before = plan(mission, time_limit=5.0, iterations=20, polish=False)
     result = polish(mission, before, stop=Stop(iterations=200))
     assert result.plan.ok and result.plan.mission_time <= before.mission_time
     assert len(result.plan.tours[0].points) > len(result.plan.tours[0].target_ids) + 1
@@ -81,7 +81,7 @@ def test_turn_radius_tours_fly_dubins_curves_through_the_polished_points():
 def test_an_iteration_budget_gives_identical_output_twice():
     """With iterations only, two polishes of one plan give the same points to the bit."""
     mission = _small(3, Sensor.LOW_SNR)
-    before = plan(mission, time_limit=5.0, iterations=20)
+    before = plan(mission, time_limit=5.0, iterations=20, polish=False)
     first = polish(mission, before, stop=Stop(iterations=150))
     second = polish(mission, before, stop=Stop(iterations=150))
     assert first.wall_s == 0.0  # the clock is not read
@@ -94,7 +94,7 @@ def test_iterations_spent_come_out_of_the_budget():
     """The IPOPT iterations granted are counted as used on the Stop."""
     mission = _pair(Sensor.LOW_SNR)
     stop = Stop(iterations=7)
-    result = polish(mission, plan(mission, time_limit=5.0, iterations=20), stop=stop)
+    result = polish(mission, plan(mission, time_limit=5.0, iterations=20, polish=False), stop=stop)
     assert stop.used == 7 and result.iterations <= 7
     assert result.plan.ok
 
@@ -128,3 +128,14 @@ def test_loiters_are_read_back_and_kept_as_they_were():
     program = _Program(mission, before, [layout], margin=1e-4)
     np.testing.assert_allclose(program.tours(program.x0, before.tours)[0].points, points,
                                atol=1e-9)
+
+
+def test_the_planner_polishes_its_best_plan():
+    """plan() runs the polish itself: the shared pass comes out of the planner, and its
+    statistics say which stage produced the plan."""
+    mission = _pair(Sensor.LOW_SNR)
+    routed = plan(mission, iterations=20, polish=False)
+    polished = plan(mission, iterations=20)
+    assert polished.ok and polished.mission_time <= 0.99 * routed.mission_time
+    assert polished.solver.stage == "polish" and polished.solver.polish["accepted"]
+    assert routed.solver.stage == "refine-and-repair" and routed.solver.polish is None

@@ -16,7 +16,7 @@ singularity smoothed at eps_j = REGULARISATION x min(k_j, pass radius_j), as the
 does), saturated in logarithms (see _Program), solved by IPOPT with a limited-memory Hessian
 inside a trust region, from the planner's points. Loiters stay fixed circles whose length and
 information are constants. Turn-radius vehicles are optimised as free-turn polylines and then
-fly Dubins curves through their points (`tourplan.refine.tour_path`); the curves' extra length
+fly Dubins curves through their points (`tourplan.geometry.tour_path`); the curves' extra length
 enters the next solve as a constant. c_j is 1, except where the plan is tight (there it starts
 at verified / model); when the flown paths collect less than the model says (Dubins curves, the
 shannon quadrature, pruned pairs), c_j becomes verified / model and the program is solved
@@ -33,21 +33,18 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from .geometry import pass_radii
-from .mission import Mission
-from .nlp import ca, straight_information
-from .refine import circle_arc, tour_path
-from .sensing import segment_integrals
-from .stop import Stop
-from .tours import Plan, Tour, make_plan
-from .verify import collected_information, path_length
+from ..geometry import circle_arc, pass_radii, path_length, tour_path
+from ..mission import Mission
+from ..nlp import ca, regularisation, straight_information
+from ..sensing import segment_integrals
+from ..stop import Stop
+from ..tours import Plan, Tour, make_plan
+from ..verification import collected_information
 
 __all__ = ["PolishResult", "polish"]
 
 log = logging.getLogger("tourplan")
 
-# eps_j / min(k_j, pass radius_j): the smoothing of the rate's r -> 0 singularity.
-REGULARISATION = 1e-2
 # Weight of the mean vehicle time beside tau: without it a vehicle that does not finish last
 # has no reason to stop early, and its points drift.
 IDLE_WEIGHT = 0.1
@@ -134,7 +131,7 @@ def polish(mission: Mission, plan: Plan, *, stop: Stop, margin: float = 1e-4) ->
         if best is not plan:
             record = replace(record, plan=make_plan(
                 mission, best.tours, clusters=plan.clusters, disk_radii=plan.disk_radii,
-                solver={**plan.solver, "polish": record.stats()}))
+                solver=plan.solver, bound=plan.bound))
         log.info("polish: %s, t_f %.6g -> %.6g s in %d IPOPT iterations", status, before,
                  record.t_f_after, iterations)
         return record
@@ -233,13 +230,15 @@ def _layout(mission: Mission, tour: Tour) -> _Layout:
             pending.append(j)
             continue
         first, final, loiter = run
-        turning.extend(_assign(points[i:first], mission.positions[pending]))
-        loiters.extend([None] * len(pending))
+        chosen = _assign(points[i:first], mission.positions[pending])
+        turning.extend(chosen)
+        loiters.extend([None] * len(chosen))
         turning.append(points[first])
         loiters.append(loiter)
         pending, i = [], final + 1
-    turning.extend(_assign(points[i:last], mission.positions[pending]))
-    loiters.extend([None] * len(pending))
+    chosen = _assign(points[i:last], mission.positions[pending])
+    turning.extend(chosen)
+    loiters.extend([None] * len(chosen))
     return _Layout(np.array(turning, dtype=float).reshape(-1, 2), loiters)
 
 
@@ -307,7 +306,7 @@ class _Program:
         self.origin = targets.mean(axis=0)
         gain = max(v.gain for v in mission.vehicles)
         radii = pass_radii(mission, gain)
-        eps = REGULARISATION * np.where(radii > 0, np.minimum(k, radii), k)
+        eps = regularisation(mission)
         reach = _PAIR_REACH * np.maximum(k, radii)
         count = sum(int(layout.free.sum()) for layout in layouts)
         z = ca.SX.sym("z", 2 * count)

@@ -24,7 +24,7 @@ PROPERTY = settings(max_examples=3000 if SOAK else 100, deadline=None, derandomi
 
 @st.composite
 def missions(draw: st.DrawFn) -> Mission:
-    """1-8 targets, spread or clustered; 1-3 vehicles with mixed speeds, ends and turn radii."""
+    """1-8 targets, spread or clustered; 1-3 vehicles: mixed speeds, headings, ends, turn radii."""
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
     extent = 10 ** rng.uniform(0.5, 2.5)
     spread = extent * (0.05 if draw(st.booleans()) else 1.0)
@@ -36,6 +36,7 @@ def missions(draw: st.DrawFn) -> Mission:
     vehicles = tuple(
         Vehicle(f"v{j}", *rng.uniform(-extent, extent, 2), speed=10 ** rng.uniform(-0.5, 1),
                 bandwidth=10 ** rng.uniform(-0.5, 0.5),
+                heading=rng.uniform(-np.pi, np.pi) if draw(st.booleans()) else None,
                 turn_radius=extent * 0.05 if draw(st.booleans()) else 0.0,
                 end=tuple(rng.uniform(-extent, extent, 2)) if draw(st.booleans()) else None)
         for j in range(draw(st.integers(1, 3))))

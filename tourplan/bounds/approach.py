@@ -35,7 +35,7 @@ __all__ = ["Approach"]
 
 _RHO_STEPS = 40  # bisection halvings of rho at most: R_j to 1e-10 of the plain disk radius
 # The shannon tail Psi(u) = int_u^inf ln(1 + t^-4) dt (k = 1) is tabulated on this grid and
-# read conservatively (see _shannon_tail); below the grid Psi(0) = pi sqrt 2 is used.
+# read conservatively (see _tail); below the grid Psi(0) = pi sqrt 2 is used.
 _GRID = np.geomspace(1e-8, 1e5, 16_000)
 _PSI_ZERO = np.pi * np.sqrt(2.0)
 

@@ -152,3 +152,12 @@ def test_large_missions_use_no_dense_matrix():
     order = np.lexsort((x, strip))
     tour = np.vstack([[(0.0, 0.0)], mission.positions[order]])
     assert 0.3 * np.sqrt(3500 * 20000.0**2) / 10.0 <= bound.seconds <= path_length(tour) / 10.0
+
+
+@pytest.mark.parametrize("sensor", list(Sensor))
+def test_a_vehicle_on_its_only_target_has_a_zero_bound_found_at_once(sensor):
+    """Circling arbitrarily tightly on the target collects without bound, so nothing above 0
+    can be refuted: the bound is 0 (it once bisected towards 0 without end)."""
+    mission = Mission((Target("a", 0.0, 0.0, k=1.0, info=1.0),),
+                      (Vehicle("v", 0.0, 0.0, speed=1.0, bandwidth=1.0),), sensor)
+    assert lower_bound(mission).seconds == 0.0

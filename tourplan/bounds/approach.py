@@ -145,10 +145,11 @@ class Approach:
 
     def disk_radii(self, seconds: float) -> np.ndarray:
         """The plain radius solving sum_i w_i T f(R) = I_j (an upper end for R_j(T))."""
-        per_second = self.required / (seconds * (self.gain * self.speed).sum())
-        if not self.shannon:
-            return self.k / per_second**0.25
-        return self.k / np.expm1(per_second) ** 0.25
+        with np.errstate(over="ignore", divide="ignore"):  # T -> 0: radii -> 0, honestly
+            per_second = self.required / (seconds * (self.gain * self.speed).sum())
+            if not self.shannon:
+                return self.k / per_second**0.25
+            return self.k / np.expm1(per_second) ** 0.25
 
     def radii(self, seconds: float) -> np.ndarray:
         """R_j(T) per target, rounded up (a larger radius asks less); nan where no fleet can

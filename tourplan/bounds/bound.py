@@ -112,8 +112,10 @@ def lower_bound(mission: Mission, *, stop: Stop | None = None) -> LowerBound:
             low, block = half, refuted
         else:
             high = half
-    while high - low > _RELATIVE * high:
+    while low > 0.0 and high - low > _RELATIVE * high:  # low 0: nothing refuted, bound 0
         middle = 0.5 * (low + high)
+        if not low < middle < high:
+            break  # no float between them: the bracket is as narrow as it gets
         if (refuted := blocks.refute(middle)) is not None:
             low, block = middle, refuted
         else:

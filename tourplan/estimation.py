@@ -35,8 +35,9 @@ import numpy as np
 from scipy.stats import norm
 
 from .errors import InputError
+from .geometry.polyline import path_length, segment_lengths
 from .mission import Mission, Sensor, Target
-from .sensing import segment_integrals
+from .sensing import approach_radius, segment_integrals
 
 __all__ = [
     "QUANTITIES",
@@ -189,7 +190,7 @@ class TrackResult:
 def _sample_polyline(points: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
     """Break points of the polyline (its vertices and points every `spacing` of arc length),
     and for each the index of the step (of length `spacing`) that it ends."""
-    seg = np.hypot(*np.diff(points, axis=0).T)
+    seg = segment_lengths(points)
     arc = np.concatenate([[0.0], np.cumsum(seg)])
     samples = np.arange(spacing, arc[-1], spacing)
     merged = np.unique(np.concatenate([arc, samples]))
@@ -217,7 +218,7 @@ def track_along_path(sensor: Sensor | str, points: np.ndarray, *, speed: float,
     bank = KalmanBank(np.asarray(prior_mean, float)[None], np.asarray(prior_variance,
                                                                       float)[None],
                       np.array([process_noise]))
-    total = float(np.hypot(*np.diff(points, axis=0).T).sum())
+    total = path_length(points)
     ends = np.minimum(np.arange(1, steps + 1) * speed * dt, total)
     times = np.concatenate([[0.0], ends / speed])
     means, variances = [bank.mean[0].copy()], [bank.variance[0]]
@@ -226,7 +227,7 @@ def track_along_path(sensor: Sensor | str, points: np.ndarray, *, speed: float,
         bank.step(step_dt, measure(truth[None], information[i:i + 1], rng), information[i:i + 1])
         means.append(bank.mean[0].copy())
         variances.append(bank.variance[0])
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    arc = np.concatenate([[0.0], np.cumsum(segment_lengths(points))])
     where = times * speed
     positions = np.column_stack([np.interp(where, arc, points[:, 0]),
                                  np.interp(where, arc, points[:, 1])])
@@ -238,24 +239,6 @@ def _approach_information(sensor: Sensor, k: float, radius: float) -> float:
     far = 1e6 * max(k, radius)
     return float(segment_integrals(sensor, np.array([[far, 0.0]]), np.array([[radius, 0.0]]),
                                    np.zeros((1, 2)), np.array([k]))[0, 0])
-
-
-def _approach_radius_for(sensor: Sensor, k: float, needed: float) -> float:
-    """Radius r at which the approach integral reaches `needed` (bisection on log r)."""
-    if sensor is Sensor.LOW_SNR:
-        return (k**4 / (3.0 * needed)) ** (1.0 / 3.0)
-    lo, hi = 1e-9 * k, 1e3 * k
-    if _approach_information(sensor, k, lo) < needed:
-        return 0.0
-    for _ in range(200):
-        mid = math.sqrt(lo * hi)
-        if _approach_information(sensor, k, mid) >= needed:
-            lo = mid
-        else:
-            hi = mid
-        if hi / lo < 1 + 1e-12:
-            break
-    return lo
 
 
 def conservative_mission(mission: Mission, confidence: float) -> Mission:
@@ -294,7 +277,7 @@ def conservative_mission(mission: Mission, confidence: float) -> Mission:
         info = target.info
         if target.sigma_pos > 0:
             rho = rho_factor * target.sigma_pos
-            radius = _approach_radius_for(mission.sensor, k, info / gain)
+            radius = approach_radius(mission.sensor, k, info / gain)
             closer = radius - rho
             if closer < 0.2 * radius:
                 log.warning("target %s: its position error (%.3g m at this level) is not small "

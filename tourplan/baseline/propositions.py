@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..geometry import segment_lengths
 from ..tours import Plan
 
 __all__ = ["turning"]
@@ -20,7 +21,7 @@ def turning(plan: Plan, radii: np.ndarray) -> dict[str, float]:
         points = tour.points
         if len(points) < 3:
             continue
-        keep = np.concatenate([[True], np.hypot(*np.diff(points, axis=0).T) > 0])
+        keep = np.concatenate([[True], segment_lengths(points) > 0])
         points = points[keep]
         if len(points) < 3:
             continue

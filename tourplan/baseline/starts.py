@@ -12,6 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..geometry import segment_lengths
 from ..mission import Mission
 from ..planner.costs import routing_problem
 from ..routing import EXACT_MAX_VISITS, exact_routes
@@ -215,7 +216,7 @@ def place_nodes(points: np.ndarray, nodes: int, *, corners: bool,
     least one each), equally spaced.
     """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
-    steps = np.hypot(*np.diff(points, axis=0).T) if len(points) > 1 else np.zeros(0)
+    steps = segment_lengths(points)
     keep = np.concatenate([[True], steps > 0])
     points = points[keep]
     steps = steps[steps > 0]

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..geometry import CHORD_TOLERANCE, path_length
 from ..mission import Mission, Vehicle
 from ..nlp import arc_information, ca, sinc, straight_information
 from .model import radii, regularisation, scaling
@@ -61,7 +62,6 @@ _GAUSS_POINTS = 6
 # IPOPT settings beyond the defaults.
 _IPOPT: dict[str, object] = {"ipopt.tol": 1e-8, "ipopt.constr_viol_tol": 1e-9}
 # Chords of an arc stay within this fraction of the turn radius (the spec's 1e-3).
-_CHORD_TOLERANCE = 1e-3
 
 
 @dataclass
@@ -144,7 +144,7 @@ class Transcription:
         wandering off: ten times the time of the slowest vehicle visiting every target centre
         in index order (scaled)."""
         tour = np.vstack([[0.0, 0.0], self._targets])
-        return 10.0 * (float(np.hypot(*np.diff(tour, axis=0).T).sum()) + 2.0) * (
+        return 10.0 * (path_length(tour) + 2.0) * (
             self.scaling.speed / min(v.speed for v in self.mission.vehicles))
 
     def _vehicle_block(self, builder: _Builder, v: int, vehicle: Vehicle, t_final: ca.MX,
@@ -370,7 +370,7 @@ class Transcription:
 
     def paths(self, x: np.ndarray) -> dict[str, np.ndarray]:
         """The polylines the verifier checks: the shooting nodes, with each arc of a turning
-        vehicle replaced by chords within _CHORD_TOLERANCE x turn radius."""
+        vehicle replaced by chords within CHORD_TOLERANCE x turn radius."""
         scale = self.scaling
         out = {}
         for vehicle, layout in zip(self.mission.vehicles, self.layouts, strict=True):
@@ -399,7 +399,7 @@ class Transcription:
             rho = leg / abs(turn) if abs(turn) > 1e-12 else np.inf
             count = 1
             if np.isfinite(rho):
-                allowed = 2 * math.acos(max(-1.0, 1 - _CHORD_TOLERANCE * radius / rho))
+                allowed = 2 * math.acos(max(-1.0, 1 - CHORD_TOLERANCE * radius / rho))
                 count = max(1, math.ceil(abs(turn) / allowed))
             t = np.arange(1, count) / count
             half = turn * t / 2

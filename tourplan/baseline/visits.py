@@ -6,6 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..geometry import segment_lengths
 from ..mission import Mission
 from ..tours import Plan
 from ..verification import collected_information
@@ -32,7 +33,7 @@ def visiting_orders(plan_or_mission: Plan | Mission,
                                             mission.positions, mission.visibility)
         distance = np.hypot(points[:, None, 0] - mission.positions[None, :, 0],
                             points[:, None, 1] - mission.positions[None, :, 1])
-        arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+        arc = np.concatenate([[0.0], np.cumsum(segment_lengths(points))])
         closest[v] = arc[np.argmin(distance, axis=0)]
     owner = np.argmax(gathered, axis=0)
     orders = {}

@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 
-__all__ = ["CHORD_ANGLE", "path_length", "segment_lengths", "circle_arc", "drop_repeats"]
+__all__ = ["CHORD_TOLERANCE", "CHORD_ANGLE", "path_length", "segment_lengths", "circle_arc",
+           "drop_repeats"]
 
 
 def segment_lengths(points: np.ndarray) -> np.ndarray:
@@ -21,7 +22,8 @@ def path_length(points: np.ndarray) -> float:
 
 
 # Largest angle step whose chord stays within 1e-3 x radius of its arc (the spec's sampling).
-CHORD_ANGLE = 2.0 * math.acos(1.0 - 1e-3)
+CHORD_TOLERANCE = 1e-3
+CHORD_ANGLE = 2.0 * math.acos(1.0 - CHORD_TOLERANCE)
 
 
 def circle_arc(centre: np.ndarray, radius: float, start_angle: float, sweep: float

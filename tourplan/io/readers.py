@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..geometry.polyline import segment_lengths
 from ..mission import Mission, Sensor, Target, Vehicle
 from .csv_table import Cells, Row, records
 
@@ -229,7 +230,7 @@ def parse_waypoints(text: str, mission: Mission, file: str = "<waypoints>"
                                  column="seq")
         points = np.array([(x, y) for _, x, y, _, _ in rows])
         speed = mission.vehicles[mission.vehicle_index[vehicle_id]].speed
-        times = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))]) / speed
+        times = np.concatenate([[0.0], np.cumsum(segment_lengths(points))]) / speed
         for (_, _, _, t, line), expected_t in zip(rows, times, strict=True):
             if t is not None and abs(t - expected_t) > 1e-6 * max(1.0, expected_t):
                 raise InputError(f"t = {t:g} does not match the path (length / speed gives "

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..geometry.polyline import segment_lengths
 from ..tours import Plan
 
 __all__ = ["atomic_directory", "waypoints_csv", "plan_json", "plan_geojson", "write_plan"]
@@ -48,7 +49,7 @@ def waypoints_csv(plan: Plan) -> str:
     writer.writerow(["vehicle", "seq", "x", "y", "t"])
     speeds = {v.id: v.speed for v in plan.mission.vehicles}
     for tour in plan.tours:
-        steps = np.hypot(*np.diff(tour.points, axis=0).T) if len(tour.points) > 1 else []
+        steps = segment_lengths(tour.points)
         times = np.concatenate([[0.0], np.cumsum(steps)]) / speeds[tour.vehicle_id]
         for seq, ((x, y), t) in enumerate(zip(tour.points, times, strict=True)):
             writer.writerow([tour.vehicle_id, seq, repr(float(x)), repr(float(y)),

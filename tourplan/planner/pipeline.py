@@ -63,6 +63,9 @@ _ROUTING_SHARE = 0.65
 # IPOPT's steps cost more than they find (measured: no gain at 500 targets in 60 s).
 POLISH_MAX_TARGETS = 200
 POLISH_ITERATIONS_PER_ITERATION = 10
+# Routing rounds (ruin-and-recreate; OR-Tools gets a tenth as its solution limit) per planner
+# iteration: --iterations 50 then searches about as much as the clock's first second.
+ROUTING_ITERATIONS_PER_ITERATION = 10
 POLISH_MAX_ITERATIONS = 1500
 _EXPECTED_VERIFICATIONS = 4  # refine-verify rounds after routing: first, repairs, growth
 
@@ -133,7 +136,8 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> 
             break  # no time for another variant
         callbacks.on_phase(f"routing and repairing, variant {number}/{len(shrinks)}")
         routing_stop = (Stop(seconds=max(1e-3, min(each, stop.remaining_seconds())))
-                        if stop.clocked else Stop(iterations=params.iterations))
+                        if stop.clocked else
+                        Stop(iterations=ROUTING_ITERATIONS_PER_ITERATION * params.iterations))
         try:
             variant = _plan_variant(mission, initial, disks.radii, shrink, routing_stop,
                                     stop, params)

@@ -33,7 +33,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from ..geometry import circle_arc, pass_radii, path_length, tour_path
+from ..geometry import circle_arc, pass_radii, path_length, segment_lengths, tour_path
 from ..mission import Mission
 from ..nlp import ca, regularisation, straight_information
 from ..sensing import segment_integrals
@@ -251,7 +251,7 @@ def _loiter_runs(points: np.ndarray, centres: np.ndarray
     i = 1
     distances = np.hypot(points[:, None, 0] - centres[None, :, 0],
                          points[:, None, 1] - centres[None, :, 1])
-    steps = np.r_[np.hypot(*np.diff(points, axis=0).T), np.nan]
+    steps = np.r_[segment_lengths(points), np.nan]
     while i < len(points):
         found = None
         for c in range(len(centres)):

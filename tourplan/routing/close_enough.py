@@ -9,7 +9,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..geometry import shortest_through_disks
+from ..geometry import path_length, shortest_through_disks
 from ..stop import Stop
 from .local_search import double_bridge, route_search, seed_state
 from .problem import NodePaths, RoutingProblem, RoutingStats
@@ -50,7 +50,7 @@ class CloseEnoughTour:
 
 def _closed_length(depot: np.ndarray, points: np.ndarray) -> float:
     ring = np.vstack([depot, points, depot])
-    return float(np.hypot(*np.diff(ring, axis=0).T).sum())
+    return path_length(ring)
 
 
 def _to_segments(centres: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -47,6 +47,9 @@ log = logging.getLogger("tourplan")
 
 Planner = Callable[[Mission], Plan]
 NOISE_MODELS = ("true", "estimated")
+# An estimate of k is never taken below this fraction of the prior's (a filter's early
+# estimates can swing towards 0, where planning and the noise model both break down).
+K_FLOOR = 0.05
 # Estimate histories keep at most this many instants per run (the CSV stays small).
 _HISTORY_POINTS = 400
 # Steps between two re-plans at least (a re-plan costs a planner call).
@@ -184,7 +187,7 @@ def _planning_mission(mission: Mission, bank: KalmanBank, positions: np.ndarray,
         target = mission.targets[j]
         targets.append(replace(
             target, x=float(bank.mean[j, 1]), y=float(bank.mean[j, 2]),
-            k=float(max(bank.mean[j, 3], 0.05 * target.k)), info=float(missing[j]),
+            k=float(max(bank.mean[j, 3], K_FLOOR * target.k)), info=float(missing[j]),
             sigma_pos=float(math.sqrt(max(0.0, 0.5 * (variance[j, 1] + variance[j, 2])))),
             sigma_k=float(math.sqrt(max(0.0, variance[j, 3]))),
             true_x=None, true_y=None, true_k=None))
@@ -292,7 +295,7 @@ def _sense(mission: Mission, fleet: _Fleet, truth: np.ndarray, bank: KalmanBank,
     if noise_model == "estimated":
         believed = step_information(mission.sensor, starts, ends, fleet.gains[owner],
                                     bank.positions,
-                                    np.maximum(bank.mean[:, 3], 0.05 * mission.visibility))
+                                    np.maximum(bank.mean[:, 3], K_FLOOR * mission.visibility))
     return information, believed, observer
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InfeasibleError
+from ..geometry.polyline import segment_lengths
 from ..mission import Mission, Vehicle
 from ..sensing import rate
 
@@ -73,7 +74,21 @@ def initial_state(mission: Mission, pass_radii: np.ndarray,
 
 def assign_loiters(mission: Mission, orders: list[list[int]], state: DiskState,
                    loiter_radius: float | None) -> None:
-    """Size each loiter for the vehicle whose route serves it: its circle and its gain."""
+    """Give each loiter to the vehicle that flies it fastest (routing saw one length for all
+    vehicles, so a slow vehicle with a wide circle may have got it), inserted where its centre
+    adds least to that vehicle's route; then size it for that vehicle: its circle and gain."""
+    centres = mission.positions
+    for v, order in enumerate(orders):
+        for j in [j for j in order if state.loiter_sweep[j] > 0]:
+            k = mission.targets[j].k
+            seconds = [_loiter_seconds(mission, u, j, loiter_circle(u, k, loiter_radius))
+                       for u in mission.vehicles]
+            best = int(np.argmin(seconds))
+            if seconds[best] >= seconds[v] * (1 - 1e-9):
+                continue
+            order.remove(j)
+            _insert_cheapest(orders[best], j, np.asarray(mission.vehicles[best].start),
+                             centres)
     for vehicle, order in zip(mission.vehicles, orders, strict=True):
         for j in order:
             if state.loiter_sweep[j] > 0:
@@ -82,6 +97,15 @@ def assign_loiters(mission: Mission, orders: list[list[int]], state: DiskState,
                 state.loiter_gain[j] = vehicle.gain
                 state.loiter_sweep[j] = 0.0
                 start_loiter(mission, state, j)
+
+
+def _insert_cheapest(order: list[int], j: int, start: np.ndarray, centres: np.ndarray) -> None:
+    """Put target j where its centre lengthens start -> order (between centres) least."""
+    route = np.vstack([start, centres[order]]) if order else start[None]
+    point = centres[j]
+    into = np.hypot(*(route - point).T)
+    added = np.r_[into[:-1] + into[1:] - segment_lengths(route), into[-1]]
+    order.insert(int(np.argmin(added)), j)
 
 
 def start_loiter(mission: Mission, state: DiskState, j: int) -> None:

@@ -1,0 +1,66 @@
+"""Loiters per vehicle: each flown at its vehicle's own circle, by the vehicle fastest at it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tourplan import Mission, Sensor, Target, Vehicle, plan
+from tourplan.geometry import pass_radii
+from tourplan.planner.loiters import (
+    DEFAULT_LOITER_FRACTION,
+    assign_loiters,
+    initial_state,
+    loiter_circle,
+)
+from tourplan.sensing import pass_through_capacity
+
+
+def _mixed_fleet() -> Mission:
+    """Shannon targets beyond one pass, two free-turn drones and a slow 15 m-radius vehicle."""
+    targets = tuple(Target(f"t{i}", x, y, k=3.0, info=3.0 * float(pass_through_capacity(3.0)) / 10)
+                    for i, (x, y) in enumerate(((60, 40), (140, 80), (220, 30))))
+    fleet = (Vehicle("a", 0, 0, 10.0, 1.0), Vehicle("b", 300, 0, 10.0, 1.0),
+             Vehicle("slow", 150, 0, 5.0, 1.0, turn_radius=15.0))
+    return Mission(targets, fleet, Sensor.SHANNON)
+
+
+def test_a_loiter_is_flown_on_the_serving_vehicles_own_circle():
+    """Free turns: the loiter radius asked for, else k/2; a turn radius: that radius."""
+    free, wide = Vehicle("f", 0, 0, 1.0, 1.0), Vehicle("w", 0, 0, 1.0, 1.0, turn_radius=15.0)
+    assert loiter_circle(free, 4.0, None) == DEFAULT_LOITER_FRACTION * 4.0
+    assert loiter_circle(free, 4.0, 1.5) == 1.5 and loiter_circle(wide, 4.0, 1.5) == 15.0
+
+
+def test_loiters_go_to_the_vehicle_that_flies_them_fastest():
+    """Routed onto the slow wide-circle vehicle, a loiter moves to a free-turn drone and is
+    sized for it (k/2 circle, that drone's gain)."""
+    mission = _mixed_fleet()
+    state = initial_state(mission, pass_radii(mission), None)
+    assert (state.loiter_sweep > 0).all()
+    assert np.allclose(state.loiter_radius, 1.5)  # sized for the fastest: a drone at k/2
+    orders = [[0], [2], [1]]
+    assign_loiters(mission, orders, state, None)
+    assert orders[2] == [] and sorted(orders[0] + orders[1]) == [0, 1, 2]
+    assert np.allclose(state.loiter_radius, 1.5) and np.allclose(state.loiter_gain, 0.1)
+
+
+def test_the_slow_wide_vehicle_does_not_make_the_mission_many_times_slower():
+    """The anomaly of every loiter on the fleet's widest circle (6.3 x slower with a third,
+    slow vehicle) is gone: its plan stays within twice the two-drone plan's t_f."""
+    mission = _mixed_fleet()
+    two = plan(mission.replace(vehicles=mission.vehicles[:2]), iterations=20)
+    three = plan(mission, iterations=20)
+    assert two.ok and three.ok
+    assert three.mission_time <= 2.0 * two.mission_time
+    served_by_slow = three.tours[2].target_ids
+    assert served_by_slow == ()
+
+
+@pytest.mark.parametrize("radius", [None, 0.8])
+def test_free_turn_loiters_use_the_given_radius(radius):
+    """--loiter-radius is honoured for free-turn vehicles (not raised to another vehicle's
+    turn radius)."""
+    mission = _mixed_fleet()
+    state = initial_state(mission, pass_radii(mission), radius)
+    assert np.allclose(state.loiter_radius, 1.5 if radius is None else radius)

@@ -17,7 +17,8 @@ from .instances import data_dir
 from .report import environment, load_results, store_suite, write_markdown, write_plots
 
 HERE = Path(__file__).resolve().parent
-DEFAULT_LIMITS = {"tsp": 10.0, "mtsp": 60.0, "cetsp": 10.0, "control": 0.5, "scaling": 10.0}
+DEFAULT_LIMITS = {"tsp": 10.0, "mtsp": 60.0, "cetsp": 10.0, "control": 0.5, "scaling": 10.0,
+                  "regimes": 10.0}
 
 
 def _say(message: str) -> None:
@@ -26,8 +27,8 @@ def _say(message: str) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
-    parser.add_argument("suite", choices=["tsp", "mtsp", "cetsp", "control", "scaling", "all",
-                                          "report"])
+    parser.add_argument("suite", choices=["tsp", "mtsp", "cetsp", "control", "scaling",
+                                          "regimes", "all", "report"])
     parser.add_argument("--time-limit", type=float, default=None,
                         help="seconds per instance and solver (default per suite: "
                              + ", ".join(f"{k} {v:g}" for k, v in DEFAULT_LIMITS.items()) + ")")
@@ -39,6 +40,21 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--count", type=int, default=20, help="control: number of missions")
     parser.add_argument("--sizes", default=None,
                         help="scaling: comma-separated targets:vehicles, e.g. 50:1,2000:10")
+    parser.add_argument("--missions", type=int, default=10,
+                        help="regimes: missions per family (default 10)")
+    parser.add_argument("--seeds", type=int, default=5,
+                        help="regimes: seeds per mission at --time-limit (default 5)")
+    parser.add_argument("--long-limit", type=float, default=60.0,
+                        help="regimes: seconds of the best-of-many reference runs (default 60)")
+    parser.add_argument("--best-of", type=int, default=10,
+                        help="regimes: seeds of the reference runs (default 10)")
+    parser.add_argument("--polish-max-targets", type=int, default=40,
+                        help="regimes: polish with the optimal-control baseline up to this "
+                        "many targets (0: never)")
+    parser.add_argument("--families", default=None,
+                        help="regimes: comma-separated families (default: all)")
+    parser.add_argument("--before", default=None,
+                        help="regimes: also plan every mission with this older commit")
     parser.add_argument("--no-reference", action="store_true",
                         help="skip the plain OR-Tools runs in tsp and mtsp")
     parser.add_argument("--routing-commit", default=None,
@@ -90,6 +106,14 @@ def _run_suite(suite: str, args: argparse.Namespace, names: list[str] | None,
                                max_nodes=args.max_nodes, report=_say)
         return rs.run_cetsp(instances=names, time_limit=limit, seed=args.seed,
                             commit=args.routing_commit, report=_say)
+    if suite == "regimes":
+        from .regimes_suite import run_regimes
+
+        return run_regimes(missions=args.missions, seeds=args.seeds, time_limit=limit,
+                           long_limit=args.long_limit, best_of=args.best_of, seed=args.seed,
+                           report=_say, families=args.families.split(",") if args.families
+                           else None, polish_max_targets=args.polish_max_targets,
+                           before=args.before)
     if suite == "control":
         from .control_suite import run_control
 

@@ -29,6 +29,8 @@ TARGETS = {
     "cetsp": "mean gap <= 2 %",
     "control": "planner t_f <= 1.01 x baseline (median), >= 100x less wall time",
     "scaling": "2,000 targets x 10 vehicles <= 60 s and <= 2 GB; 10,000 targets <= 5 min",
+    "regimes": "median t_f <= 1.01 x the OC polish up to 40 targets, <= 1.02 x the best of many "
+               "at 200; spread over seeds <= 2 % in every family",
 }
 
 TITLES = {
@@ -37,6 +39,7 @@ TITLES = {
     "cetsp": "c. Close-enough TSP (Mennell's sets; best known from Lei & Hao 2024)",
     "control": "d. Planner vs. optimal control (tourplan.baseline)",
     "scaling": "e. Scaling (plan + verify, verify alone)",
+    "regimes": "f. Plan quality in every regime (seeded families generated here)",
 }
 
 
@@ -146,6 +149,17 @@ def summary(key: str, rows: list[dict]) -> dict:
             polish = [r["polish_gain_pct"] for r in ok if r.get("polish_gain_pct") is not None]
             if polish:
                 out["median_polish_gain_pct"] = statistics.median(polish)
+    if base == "regimes" and rows:
+        families = sorted({r["family"] for r in rows})
+        out["families"] = {
+            f: {"median_spread": statistics.median(r["spread"] for r in rows if r["family"] == f),
+                "median_ratio_to_best": statistics.median(
+                    r["ratio_to_best"] for r in rows if r["family"] == f)}
+            for f in families}
+        out["max_spread"] = max(r["spread"] for r in rows)
+        bounded = [r["ratio_to_bound"] for r in rows if r.get("ratio_to_bound")]
+        if bounded:
+            out["median_ratio_to_bound"] = statistics.median(bounded)
     return out
 
 
@@ -233,6 +247,8 @@ def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = Non
             lines += _control_table(suite) + [""]
         elif key == "scaling":
             lines += _scaling_table(suite) + ["", "![scaling](scaling.png)", ""]
+        elif key == "regimes":
+            lines += _regimes_table(suite) + [""]
         for other in sorted(k for k in suites if k.startswith(key + "@")):
             lines += _before_after(key, other, suites)
     # Sections that other tools keep in the same file, between <!-- name:start/end --> marks.
@@ -256,6 +272,10 @@ def _summary_text(key: str, s: dict) -> str:
     if key == "control":
         return (f"median t_f ratio {_fmt(s.get('median_tf_ratio'), 4)}, median wall ratio "
                 f"{_fmt(s.get('median_wall_ratio'), 4)} over {s['instances']}")
+    if key == "regimes":
+        return (f"max spread over seeds {_fmt(s.get('max_spread'), 4)} (max/min t_f), median "
+                f"t_f / lower bound {_fmt(s.get('median_ratio_to_bound'), 3)}, over "
+                f"{s['instances']} missions")
     return f"{s['instances']} runs; {s.get('highlights', 'see the section')}"
 
 
@@ -289,6 +309,16 @@ def _control_table(suite: dict) -> list[str]:
     s = suite["summary"]
     body.append(["**median**", "", "", "", "", "", "", "", s.get("median_tf_ratio"),
                  s.get("median_wall_ratio"), "", s.get("median_polish_gain_pct")])
+    return _table(header, body)
+
+
+def _regimes_table(suite: dict) -> list[str]:
+    header = ["mission", "targets", "vehicles", "sensor", "t_f", "spread", "best long",
+              "/ best", "lower bound", "/ bound", "OC polish", "/ polish", "before", "wall s"]
+    body = [[r["instance"], r["size"], r["vehicles"], r["sensor"], r["tf"], r["spread"],
+             r["best_long"], r["ratio_to_best"], r.get("lower_bound"), r.get("ratio_to_bound"),
+             r.get("polished_tf"), r.get("ratio_to_polish"), r.get("before_tf"), r["wall_s"]]
+            for r in suite["rows"]]
     return _table(header, body)
 
 

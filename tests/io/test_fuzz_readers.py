@@ -14,7 +14,6 @@ import io
 import os
 import tempfile
 import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -364,12 +363,12 @@ def test_a_pipe_reads_like_a_file(tmp_path):
     writer.join()
 
 
-def test_large_and_long_files_parse_quickly():
-    """100,000 rows and a 100,000-character id parse in seconds; a longer field is refused."""
+def test_large_and_long_files_parse():
+    """100,000 rows and a 100,000-character id parse; a longer field is refused (their speed
+    is measured by benchmarks, not asserted here)."""
     rows = "".join(f"t{i},{i % 997}.5,{i % 991}.25,1.5,2\n" for i in range(100_000))
-    started = time.perf_counter()
     targets = parse_targets("id,x,y,k,info\n" + rows, "t.csv")
-    assert len(targets) == 100_000 and time.perf_counter() - started < 10
+    assert len(targets) == 100_000
     long_id = "m" * 100_000
     assert parse_targets(f"id,x,y,k,info\n{long_id},1,2,3,4\n")[0].id == long_id
     with pytest.raises(InputError, match="longer than") as caught:

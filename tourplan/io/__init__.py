@@ -2,6 +2,7 @@
 simulations (every output folder is replaced atomically)."""
 
 from .csv_table import Cells, Row, records
+from .folders import atomic_directory
 from .readers import (
     parse_targets,
     parse_vehicles,
@@ -13,7 +14,7 @@ from .readers import (
     read_waypoints,
 )
 from .simulation import estimates_csv, simulation_json, write_simulation
-from .writers import atomic_directory, plan_geojson, plan_json, waypoints_csv, write_plan
+from .writers import plan_geojson, plan_json, waypoints_csv, write_plan
 
 __all__ = [
     "Cells",

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..estimation import QUANTITIES
-from .writers import atomic_directory
+from .folders import atomic_directory
 
 if TYPE_CHECKING:
     from ..simulate import MonteCarloResult

@@ -1,43 +1,23 @@
-"""Output files (the spec's waypoints.csv, plan.json, plan.geojson, plan.png), written atomically:
-everything goes to a temporary folder beside the destination and is moved in only when all of it
-was written, so a failed or interrupted run leaves no partial output behind."""
+"""Output files (the spec's waypoints.csv, plan.json, plan.geojson, plan.png), written into a
+staging folder that replaces the destination as a whole (`folders.atomic_directory`), so a
+failed or interrupted run leaves no partial output behind."""
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import json
 import math
-import os
-import shutil
-import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from ..geometry.polyline import segment_lengths
 from ..tours import Plan
+from .folders import atomic_directory
 
 __all__ = ["atomic_directory", "waypoints_csv", "plan_json", "plan_geojson", "write_plan"]
-
-
-@contextlib.contextmanager
-def atomic_directory(out_dir: str | Path) -> Iterator[Path]:
-    """Yield a temporary folder; on success its files replace those of out_dir, one rename
-    each; on any error (or Ctrl-C) it is removed and out_dir is left as it was."""
-    out_dir = Path(out_dir)
-    parent = out_dir.absolute().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=parent))
-    try:
-        yield staging
-        out_dir.mkdir(exist_ok=True)
-        for item in sorted(staging.iterdir()):
-            os.replace(item, out_dir / item.name)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
 
 
 def waypoints_csv(plan: Plan) -> str:

@@ -107,3 +107,16 @@ def test_an_existing_file_is_refused(tmp_path):
         pass
     assert (tmp_path / "plan").read_text() == "a file"
     assert os.listdir(tmp_path) == ["plan"]
+
+
+def test_a_file_beside_other_folders_is_replaced_alone(tmp_path):
+    """atomic_file replaces one file (a batch's results.csv) and leaves its neighbours."""
+    from tourplan.io.folders import atomic_file
+
+    _write(tmp_path / "m0", {"plan.json": "mission"})
+    for text in ("first", "second"):
+        with atomic_file(tmp_path / "results.csv") as staged:
+            staged.write_text(text)
+    assert (tmp_path / "results.csv").read_text() == "second"
+    assert (tmp_path / "m0" / "plan.json").read_text() == "mission"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m0", "results.csv"]

@@ -24,7 +24,8 @@ from pathlib import Path
 from distributed import CancelledError, Client, Future, KilledWorker, as_completed
 
 from ..errors import InputError
-from ..io import atomic_directory, read_text
+from ..io import read_text
+from ..io.folders import atomic_file
 from .cluster import check_cluster_options, connect
 from .manifest import (
     DEFAULT_REPLAN_ITERATIONS,
@@ -171,12 +172,14 @@ def run(items: Iterable[BatchItem], client: Client | None = None, *,
         if out_dir is None:
             return
         ordered = tuple(rows[i.name] for i in items if i.name in rows)
-        with atomic_directory(out_dir) as staging:
-            (staging / "results.csv").write_text(results_csv(ordered), encoding="utf-8")
-            if final and ordered:
-                from ..plotting.batch import save_summary  # matplotlib only for the picture
+        # Files beside the missions' folders: each replaced alone, the folders left as they are.
+        with atomic_file(out_dir / "results.csv") as staged:
+            staged.write_text(results_csv(ordered), encoding="utf-8")
+        if final and ordered:
+            from ..plotting.batch import save_summary  # matplotlib only for the picture
 
-                save_summary(ordered, staging / "summary.png")
+            with atomic_file(out_dir / "summary.png") as staged:
+                save_summary(ordered, staged)
 
     with contextlib.ExitStack() as stack:
         if queue and client is None:

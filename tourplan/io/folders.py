@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ..errors import InputError
 
-__all__ = ["atomic_directory"]
+__all__ = ["atomic_directory", "atomic_file"]
 
 _RENAME_EXCHANGE = 2
 _AT_FDCWD = -100
@@ -67,6 +67,24 @@ def atomic_directory(out_dir: str | Path) -> Iterator[Path]:
             # after an exchange, staging holds the old folder: removed below
     finally:
         shutil.rmtree(staging, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def atomic_file(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside `path`; when the block succeeds it replaces `path` in one
+    rename (for a file that lives among others, like a batch's results.csv next to its
+    missions' folders); on any error it is removed and `path` is left as it was."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    descriptor, name = tempfile.mkstemp(prefix=f".{path.stem}.tmp-{os.getpid()}-",
+                                        suffix=path.suffix, dir=path.parent)
+    os.close(descriptor)
+    try:
+        yield Path(name)
+        os.replace(name, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(name)
 
 
 def _stage_inside(target: Path) -> bool:

@@ -59,9 +59,10 @@ _SINGLE_VARIANT_ABOVE = 400
 _COST_SHRINKS = (1.0, 0.6, 0.3, 0.0)
 # Routing's share of the time limit; the polish gets what routing and repair leave.
 _ROUTING_SHARE = 0.65
-# The polish (an NLP over every turning point) is for missions up to this size; above it,
-# IPOPT's steps cost more than they find (measured: no gain at 500 targets in 60 s).
-POLISH_MAX_TARGETS = 200
+# The polish (an NLP over every turning point) is for missions up to this size: building the
+# program alone (CasADi, every target against every leg) took minutes at 200 targets, which
+# no time limit can afford, and at 500 targets IPOPT found nothing in 60 s.
+POLISH_MAX_TARGETS = 50
 POLISH_ITERATIONS_PER_ITERATION = 10
 # Routing rounds (ruin-and-recreate; OR-Tools gets a tenth as its solution limit) per planner
 # iteration: --iterations 50 then searches about as much as the clock's first second.

@@ -165,3 +165,23 @@ def test_ctrl_c_during_a_solve_exits_130_and_writes_nothing(tmp_path):
     assert process.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["targets.csv", "vehicles.csv"]
+
+
+@pytest.mark.parametrize("sensor", SENSORS, ids=str)
+def test_a_turn_near_the_edge_of_the_accepted_range_is_never_written(tmp_path, sensor):
+    """A vehicle 10 m from the +1e12 m edge, heading out, with a 100 m turn radius: whatever
+    the planner does, it never writes a plan that `verify` would refuse (exit 3 or a plan
+    that verifies)."""
+    _write_mission(tmp_path, [_target("a", 999999999800.0, 0.0, k=10.0)],
+                   [_vehicle(x=999999999990.0, heading=0.0, turn_radius=100.0)])
+    done = subprocess.run(_plan_command(tmp_path, "--sensor", str(sensor), "--iterations", "5"),
+                          capture_output=True, text=True, timeout=900)
+    assert done.returncode in (0, 3), done.stderr
+    if done.returncode == 3:
+        assert "accepted range" in done.stderr and not (tmp_path / "out").exists()
+        return
+    check = subprocess.run([sys.executable, "-m", "tourplan", "verify",
+                            str(tmp_path / "targets.csv"), str(tmp_path / "out" / "waypoints.csv"),
+                            "--vehicles", str(tmp_path / "vehicles.csv"), "--sensor", str(sensor)],
+                           capture_output=True, text=True, timeout=900)
+    assert check.returncode == 0, check.stderr

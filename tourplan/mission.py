@@ -24,6 +24,9 @@ class Sensor(StrEnum):
     SHANNON = "shannon"  # Idot = w ln(1 + k^4 / r^4), in nats
 
 
+# Coordinates the files accept (larger ones are almost always unit mistakes, and k^4/r^4
+# would leave float64's range): every input and every path the planner writes stays within.
+MAX_COORDINATE = 1e12
 # w / V outside this range makes the information rates (w k^4 / r^4 and what they integrate
 # to) overflow or vanish in float64 for ordinary k and distances: almost always a unit mistake.
 GAIN_RANGE = (1e-100, 1e100)

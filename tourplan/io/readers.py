@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..geometry.polyline import segment_lengths
-from ..mission import Mission, Sensor, Target, Vehicle
+from ..mission import MAX_COORDINATE, Mission, Sensor, Target, Vehicle
 from .csv_table import Cells, Row, records
 
 __all__ = [
@@ -42,7 +42,6 @@ WAYPOINT_REQUIRED = ("vehicle", "seq", "x", "y")
 MAX_FILE_BYTES = 128 * 1024 * 1024
 # Coordinates (metres) and visibilities k (metres) outside these ranges are refused: they are
 # unit mistakes, and k^4 / r^4 would leave float64's range (1e-308 .. 1e308) in the verifier.
-MAX_COORDINATE = 1e12
 K_RANGE = (1e-12, 1e12)
 
 

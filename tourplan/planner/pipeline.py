@@ -30,7 +30,7 @@ import numpy as np
 from ..bounds import lower_bound
 from ..errors import InfeasibleError
 from ..geometry import visibility_disks
-from ..mission import Mission, Sensor, Target, Vehicle
+from ..mission import MAX_COORDINATE, Mission, Sensor, Target, Vehicle
 from ..routing import solve_routing
 from ..stop import Stop
 from ..tours import Plan, Tour
@@ -156,6 +156,10 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> 
     if best is None:
         assert failure is not None
         raise failure
+    if not _within_range(best.tours):
+        raise InfeasibleError(
+            f"the paths leave the accepted range of +-{MAX_COORDINATE:g} m (turns or loiters "
+            "near its edge): move the mission's origin closer to it")
     result = Plan(mission, tuple(best.tours), best.result, clusters=disks.clusters,
                   disk_radii=best.state.radii.copy(), bound=bound)
     polished = None
@@ -168,19 +172,27 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> 
                 raise
             interrupted = True
         else:
-            result = polished.plan
+            if _within_range(polished.plan.tours):
+                result = polished.plan
             if polished.accepted:
                 callbacks.on_best(result.mission_time)
     wall = time.perf_counter() - started
     stats = PlannerStats(params=params, cost_shrink=best.shrink, variants=number,
                          routing=best.routing, repairs=best.repairs,
                          growth_rounds=best.grown,
-                         stage="polish" if polished and polished.accepted else "refine-and-repair",
+                         stage=("polish" if polished and polished.accepted
+                                and result is polished.plan else "refine-and-repair"),
                          interrupted=interrupted, wall_s=wall,
                          polish=None if polished is None else polished.stats())
     log.info("plan: t_f %.6g s after %d repairs, %.2f s", result.mission_time, best.repairs, wall)
     callbacks.on_end(result.mission_time)
     return replace(result, solver=stats)
+
+
+def _within_range(tours: list[Tour] | tuple[Tour, ...]) -> bool:
+    """Whether every path stays within the coordinates the files accept: a plan that leaves
+    them could be written but not read back (`verify` would refuse it)."""
+    return all(np.abs(tour.points).max() <= MAX_COORDINATE for tour in tours)
 
 
 def _polish_stop(stop: Stop, params: PlannerParams) -> Stop:

@@ -64,10 +64,10 @@ _ROUTING_SHARE = 0.65
 # no time limit can afford, and at 500 targets IPOPT found nothing in 60 s.
 POLISH_MAX_TARGETS = 50
 POLISH_ITERATIONS_PER_ITERATION = 10
+POLISH_MAX_ITERATIONS = 1500
 # Routing rounds (ruin-and-recreate; OR-Tools gets a tenth as its solution limit) per planner
 # iteration: --iterations 50 then searches about as much as the clock's first second.
 ROUTING_ITERATIONS_PER_ITERATION = 10
-POLISH_MAX_ITERATIONS = 1500
 _EXPECTED_VERIFICATIONS = 4  # refine-verify rounds after routing: first, repairs, growth
 
 
@@ -76,9 +76,10 @@ def plan(mission: Mission, params: PlannerParams | None = None, *,
     """Verified, time-optimised tours for the whole fleet.
 
     `params` (or the same fields as keyword arguments: time_limit, iterations, seed,
-    loiter_radius, keep_best_on_interrupt) set the search; see `PlannerParams`. The time limit
-    is the budget of the whole run: routing gets most of it, refinement and verify-and-repair
-    the rest (repairs are never cut short: a plan is only returned once it verifies). Raises
+    loiter_radius, keep_best_on_interrupt, polish) set the search; see `PlannerParams`. The
+    time limit is the budget of the whole run: routing gets most of it, refinement,
+    verify-and-repair and the polish the rest (repairs are never cut short: a plan is only
+    returned once it verifies). Raises
     InfeasibleError when no repair satisfies every target. A KeyboardInterrupt propagates,
     unless keep_best_on_interrupt is set and a verified plan already exists: that plan is
     returned (its stats say interrupted).

@@ -98,13 +98,15 @@ def plan(mission: Mission, params: PlannerParams | None = None, *,
 def load_kernels() -> None:
     """Compile (first run after installing: about 20 s) or load from numba's cache every kernel
     a plan uses, by planning a small mission once per process, so that no search's clock is
-    spent on it: the first run plans as well as the second."""
+    spent on it: the first run plans as well as the second. The polish is left out: it is
+    CasADi, with nothing compiled ahead, and building its program there cost a second."""
     ring = 2 * math.pi * np.arange(14) / 14
     targets = tuple(Target(f"t{i}", 100 * math.cos(a), 100 * math.sin(a), k=1.0, info=1.0)
                     for i, a in enumerate(ring))
     fleet = (Vehicle("a", 0.0, 0.0, 1.0, 1.0), Vehicle("b", 0.0, 1.0, 1.0, 1.0, turn_radius=1.0))
     for sensor in Sensor:
-        _plan(Mission(targets, fleet, sensor), PlannerParams(iterations=3), PlanCallbacks())
+        _plan(Mission(targets, fleet, sensor), PlannerParams(iterations=3, polish=False),
+              PlanCallbacks())
 
 
 def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> Plan:

@@ -13,6 +13,7 @@ from functools import cached_property
 import numpy as np
 
 from .errors import InputError
+from .geography import GeoFrame
 
 __all__ = ["Sensor", "Target", "Vehicle", "Mission"]
 
@@ -166,6 +167,8 @@ class Mission:
     vehicles: tuple[Vehicle, ...]
     sensor: Sensor = Sensor.LOW_SNR
     name: str = field(default="mission", compare=False)
+    # Where x, y lie on the Earth (None: a local frame with no known place).
+    frame: GeoFrame | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "targets", tuple(self.targets))
@@ -185,7 +188,7 @@ class Mission:
     def replace(self, **changes: object) -> Mission:
         """A new, re-validated mission with some fields changed."""
         fields = {"targets": self.targets, "vehicles": self.vehicles, "sensor": self.sensor,
-                  "name": self.name}
+                  "name": self.name, "frame": self.frame}
         unknown = set(changes) - set(fields)
         if unknown:
             raise TypeError(f"unknown Mission fields: {sorted(unknown)}")

@@ -54,6 +54,17 @@ def test_waypoints_read_back_exactly(small_plan, tmp_path):
         assert np.array_equal(paths[tour.vehicle_id], tour.points)
 
 
+def test_formats_choose_the_files_and_unknown_ones_are_refused(small_plan, tmp_path):
+    """write_plan(formats=...) writes exactly the named formats; a misspelt one is refused
+    before anything is written."""
+    write_plan(small_plan, tmp_path / "out", formats=["json", "csv"])
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["plan.json",
+                                                                    "waypoints.csv"]
+    with pytest.raises(ValueError, match="unknown output format"):
+        write_plan(small_plan, tmp_path / "other", formats=["csv", "pgn"])
+    assert not (tmp_path / "other").exists()
+
+
 def test_a_failed_write_leaves_nothing_behind(small_plan, tmp_path):
     """An error while writing (here: in an extra file's writer) leaves no output folder and
     no temporary folder."""

@@ -8,7 +8,7 @@ import csv
 import io
 import json
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +17,8 @@ from ..geometry.polyline import segment_lengths
 from ..tours import Plan
 from .folders import atomic_directory
 
-__all__ = ["atomic_directory", "waypoints_csv", "plan_json", "plan_geojson", "write_plan"]
+__all__ = ["atomic_directory", "waypoints_csv", "plan_json", "plan_geojson", "write_plan",
+           "FORMATS", "DEFAULT_FORMATS"]
 
 
 def waypoints_csv(plan: Plan) -> str:
@@ -98,20 +99,51 @@ def plan_geojson(plan: Plan) -> dict:
     return {"type": "FeatureCollection", "features": features}
 
 
-def write_plan(plan: Plan, out_dir: str | Path, *, picture: bool = True,
-               extra: dict[str, Callable[[Path], None]] | None = None) -> Path:
-    """Write the spec's files for a plan into out_dir, atomically. `extra` maps file names
-    to writers for further files (e.g. a comparison picture)."""
-    with atomic_directory(out_dir) as staging:
-        (staging / "waypoints.csv").write_text(waypoints_csv(plan), encoding="utf-8")
-        (staging / "plan.json").write_text(json.dumps(plan_json(plan), indent=2) + "\n",
-                                           encoding="utf-8")
-        (staging / "plan.geojson").write_text(json.dumps(plan_geojson(plan)) + "\n",
-                                              encoding="utf-8")
-        if picture:
-            from ..plotting import save_plan_picture  # matplotlib only when a picture is made
+def _write_waypoints(plan: Plan, folder: Path) -> None:
+    (folder / "waypoints.csv").write_text(waypoints_csv(plan), encoding="utf-8")
 
-            save_plan_picture(plan, staging / "plan.png")
+
+def _write_json(plan: Plan, folder: Path) -> None:
+    (folder / "plan.json").write_text(json.dumps(plan_json(plan), indent=2) + "\n",
+                                      encoding="utf-8")
+
+
+def _write_geojson(plan: Plan, folder: Path) -> None:
+    (folder / "plan.geojson").write_text(json.dumps(plan_geojson(plan)) + "\n",
+                                         encoding="utf-8")
+
+
+def _write_picture(plan: Plan, folder: Path) -> None:
+    from ..plotting import save_plan_picture  # matplotlib only when a picture is made
+
+    save_plan_picture(plan, folder / "plan.png")
+
+
+# Every output format by name: a writer puts its file(s) into the staging folder.
+FORMATS: dict[str, Callable[[Plan, Path], None]] = {
+    "csv": _write_waypoints,
+    "json": _write_json,
+    "geojson": _write_geojson,
+    "png": _write_picture,
+}
+DEFAULT_FORMATS = ("csv", "json", "geojson", "png")
+
+
+def write_plan(plan: Plan, out_dir: str | Path, *, formats: Iterable[str] = DEFAULT_FORMATS,
+               picture: bool = True,
+               extra: dict[str, Callable[[Path], None]] | None = None) -> Path:
+    """Write a plan's files into out_dir, atomically: one file set per name in `formats`
+    (keys of `FORMATS`); `picture=False` drops plan.png. `extra` maps file names to writers
+    for further files (e.g. a comparison picture)."""
+    chosen = list(dict.fromkeys(formats))
+    unknown = [name for name in chosen if name not in FORMATS]
+    if unknown:
+        raise ValueError(f"unknown output format(s) {unknown}; known: {sorted(FORMATS)}")
+    if not picture:
+        chosen = [name for name in chosen if name != "png"]
+    with atomic_directory(out_dir) as staging:
+        for name in chosen:
+            FORMATS[name](plan, staging)
         for name, writer in (extra or {}).items():
             writer(staging / name)
     return Path(out_dir)

@@ -140,3 +140,41 @@ def test_verify_json_says_why_when_only_an_end_point_is_missed(mission_files, ca
     assert code == 4 and result["ok"] is False
     assert all(t["satisfied"] for t in result["targets"])
     assert len(result["end_errors"]) == 1 and "required end" in result["end_errors"][0]
+
+
+def test_a_dash_reads_standard_input(mission_files):
+    """`-` names standard input (the spec): the targets piped in verify like the file."""
+    (mission_files / "w.csv").write_text("vehicle,seq,x,y\nv,0,0,0\nv,1,10,1\nv,2,20,-2\n")
+    done = subprocess.run([sys.executable, "-m", "tourplan", "verify", "-",
+                           str(mission_files / "w.csv"), "--vehicles",
+                           str(mission_files / "vehicles.csv"), "--json"],
+                          input=TARGETS, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert [t["id"] for t in json.loads(done.stdout)["targets"]] == ["a", "b"]
+
+
+def test_standard_input_errors_are_located_and_read_once(mission_files):
+    """A broken file on standard input is located as <stdin>; two files cannot both be '-'."""
+    done = subprocess.run([sys.executable, "-m", "tourplan", "verify", "-", "-", "--vehicles",
+                           str(mission_files / "vehicles.csv")],
+                          input=TARGETS, capture_output=True, text=True)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1
+    assert "only one file can be read from standard input" in done.stderr
+    done = subprocess.run([sys.executable, "-m", "tourplan", "plan", "-", "--vehicles",
+                           str(mission_files / "vehicles.csv"), "--out",
+                           str(mission_files / "out")],
+                          input="id,x,y,k,info\na,1,2,zero,1\n", capture_output=True, text=True)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1
+    assert "<stdin>, line 2, column 'k'" in done.stderr
+    assert not (mission_files / "out").exists()
+
+
+def test_a_path_away_from_its_start_is_blamed_on_its_first_row(mission_files, capsys):
+    """A waypoints file whose path does not begin at its vehicle's start names the file, the
+    seq-0 row and the coordinate that is off."""
+    (mission_files / "w.csv").write_text("vehicle,seq,x,y\nv,1,10,1\nv,0,0,7\n")
+    code = main(["verify", str(mission_files / "targets.csv"), str(mission_files / "w.csv"),
+                 "--vehicles", str(mission_files / "vehicles.csv")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert "w.csv, line 3, column 'y'" in err and "not at the vehicle's start (0, 0)" in err

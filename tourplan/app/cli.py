@@ -40,16 +40,17 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _mission_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("targets", help="targets.csv")
-    parser.add_argument("--vehicles", required=True, help="vehicles.csv")
+    parser.add_argument("targets", help="targets.csv ('-': standard input)")
+    parser.add_argument("--vehicles", required=True, help="vehicles.csv ('-': standard input)")
     parser.add_argument("--sensor", choices=[s.value for s in Sensor], default="low-snr",
                         help="information rate model (default: low-snr)")
 
 
 def _verify_command(args: argparse.Namespace) -> int:
-    from ..io import read_mission, read_waypoints
+    from ..io.readers import check_one_stdin, read_mission, read_waypoints
     from ..verification import verify
 
+    check_one_stdin(args.targets, args.vehicles, args.waypoints)
     mission = read_mission(args.targets, args.vehicles, args.sensor)
     paths = read_waypoints(args.waypoints, mission)
     result = verify(mission, paths)
@@ -324,9 +325,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     verify_parser = commands.add_parser(
         "verify", help="integrate what given paths collect about every target")
-    verify_parser.add_argument("targets", help="targets.csv")
-    verify_parser.add_argument("waypoints", help="waypoints.csv (vehicle,seq,x,y[,t])")
-    verify_parser.add_argument("--vehicles", required=True, help="vehicles.csv")
+    verify_parser.add_argument("targets", help="targets.csv ('-': standard input)")
+    verify_parser.add_argument("waypoints", help="waypoints.csv (vehicle,seq,x,y[,t]; "
+                               "'-': standard input)")
+    verify_parser.add_argument("--vehicles", required=True,
+                               help="vehicles.csv ('-': standard input)")
     verify_parser.add_argument("--sensor", choices=[s.value for s in Sensor], default="low-snr")
     verify_parser.add_argument("--json", action="store_true", help="one JSON object on stdout")
     verify_parser.set_defaults(run=_verify_command)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import os
 import stat
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,12 @@ __all__ = [
     "read_waypoints",
     "read_mission",
     "read_text",
+    "STDIN",
+    "check_one_stdin",
 ]
+
+# A file name that means standard input (the spec); errors name it "<stdin>".
+STDIN = "-"
 
 TARGET_COLUMNS = ("id", "x", "y", "k", "info", "p0", "p_final", "sigma_pos", "sigma_k", "q_k",
                   "true_x", "true_y", "true_k")
@@ -43,6 +49,9 @@ MAX_FILE_BYTES = 128 * 1024 * 1024
 # Coordinates (metres) and visibilities k (metres) outside these ranges are refused: they are
 # unit mistakes, and k^4 / r^4 would leave float64's range (1e-308 .. 1e308) in the verifier.
 K_RANGE = (1e-12, 1e12)
+# A path's first point may miss its vehicle's start by this much, relative to the mission's
+# extent (written numbers are exact; a user's own file may round).
+START_TOLERANCE = 1e-6
 
 
 def read_text(path: str | Path, *, regular_only: bool = False) -> str:
@@ -52,6 +61,8 @@ def read_text(path: str | Path, *, regular_only: bool = False) -> str:
     refuses them before they are opened, for a caller that must not block on a FIFO that
     nobody writes to (the batch reads many files named by someone else).
     """
+    if str(path) == STDIN:
+        return _decode(sys.stdin.buffer.read(MAX_FILE_BYTES + 1), "<stdin>")
     path = Path(path)
     name = str(path)
     try:
@@ -66,14 +77,18 @@ def read_text(path: str | Path, *, regular_only: bool = False) -> str:
         # Read at most one byte past the limit: a pipe or a device has no size to check first.
         with path.open("rb") as stream:
             data = stream.read(MAX_FILE_BYTES + 1)
-        if len(data) > MAX_FILE_BYTES:
-            raise InputError(f"file is larger than {MAX_FILE_BYTES // 2**20} MiB", file=name)
     except FileNotFoundError:
         raise InputError("file does not exist", file=name) from None
     except PermissionError:
         raise InputError("file cannot be read (permission denied)", file=name) from None
     except OSError as error:
         raise InputError(f"file cannot be read ({error.strerror})", file=name) from None
+    return _decode(data, name)
+
+
+def _decode(data: bytes, name: str) -> str:
+    if len(data) > MAX_FILE_BYTES:
+        raise InputError(f"file is larger than {MAX_FILE_BYTES // 2**20} MiB", file=name)
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as error:
@@ -228,7 +243,15 @@ def parse_waypoints(text: str, mission: Mission, file: str = "<waypoints>"
                 raise InputError(f"{problem} for vehicle {vehicle_id!r}", file=file, line=line,
                                  column="seq")
         points = np.array([(x, y) for _, x, y, _, _ in rows])
-        speed = mission.vehicles[mission.vehicle_index[vehicle_id]].speed
+        vehicle = mission.vehicles[mission.vehicle_index[vehicle_id]]
+        offset = points[0] - vehicle.start
+        if np.hypot(*offset) > START_TOLERANCE * mission.scale:
+            raise InputError(
+                f"the path of vehicle {vehicle_id!r} starts at ({points[0][0]:g}, "
+                f"{points[0][1]:g}), not at the vehicle's start ({vehicle.x:g}, {vehicle.y:g})",
+                file=file, line=rows[0][-1], column="x" if abs(offset[0]) >= abs(offset[1])
+                else "y")
+        speed = vehicle.speed
         times = np.concatenate([[0.0], np.cumsum(segment_lengths(points))]) / speed
         for (_, _, _, t, line), expected_t in zip(rows, times, strict=True):
             if t is not None and abs(t - expected_t) > 1e-6 * max(1.0, expected_t):
@@ -238,22 +261,34 @@ def parse_waypoints(text: str, mission: Mission, file: str = "<waypoints>"
     return paths
 
 
+def check_one_stdin(*paths: str | Path) -> None:
+    """Standard input can be read once: at most one of a command's files may be '-'."""
+    if [str(path) for path in paths].count(STDIN) > 1:
+        raise InputError("only one file can be read from standard input ('-')")
+
+
+def _file_name(path: str | Path) -> str:
+    return "<stdin>" if str(path) == STDIN else str(path)
+
+
 def read_targets(path: str | Path) -> list[Target]:
-    return parse_targets(read_text(path), str(path))
+    return parse_targets(read_text(path), _file_name(path))
 
 
 def read_vehicles(path: str | Path) -> list[Vehicle]:
-    return parse_vehicles(read_text(path), str(path))
+    return parse_vehicles(read_text(path), _file_name(path))
 
 
 def read_waypoints(path: str | Path, mission: Mission) -> dict[str, np.ndarray]:
-    return parse_waypoints(read_text(path), mission, str(path))
+    return parse_waypoints(read_text(path), mission, _file_name(path))
 
 
 def read_mission(targets_path: str | Path, vehicles_path: str | Path,
                  sensor: Sensor | str = Sensor.LOW_SNR) -> Mission:
     """A mission from a targets.csv and a vehicles.csv."""
+    check_one_stdin(targets_path, vehicles_path)
     path = Path(targets_path)
-    name = path.absolute().parent.name if path.stem == "targets" else path.stem
+    name = ("stdin" if str(targets_path) == STDIN else
+            path.absolute().parent.name if path.stem == "targets" else path.stem)
     return Mission(tuple(read_targets(targets_path)), tuple(read_vehicles(vehicles_path)),
                    Sensor(sensor), name=name)

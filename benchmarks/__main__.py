@@ -1,6 +1,6 @@
 """`python -m benchmarks SUITE ...`: run benchmark suites, write results.json, RESULTS.md, PNGs.
 
-Suites: tsp, mtsp, cetsp, control, scaling, or `all` (each with its default instances and time
+Suites: tsp, mtsp, cetsp, control, scaling, regimes, firstrun, or `all` (each with its default
 limits); `report` only regenerates RESULTS.md and the plots from results.json.
 """
 
@@ -18,7 +18,7 @@ from .report import environment, load_results, store_suite, write_markdown, writ
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_LIMITS = {"tsp": 10.0, "mtsp": 60.0, "cetsp": 10.0, "control": 0.5, "scaling": 10.0,
-                  "regimes": 10.0}
+                  "regimes": 10.0, "firstrun": 5.0}
 
 
 def _say(message: str) -> None:
@@ -28,7 +28,7 @@ def _say(message: str) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     parser.add_argument("suite", choices=["tsp", "mtsp", "cetsp", "control", "scaling",
-                                          "regimes", "all", "report"])
+                                          "regimes", "firstrun", "all", "report"])
     parser.add_argument("--time-limit", type=float, default=None,
                         help="seconds per instance and solver (default per suite: "
                              + ", ".join(f"{k} {v:g}" for k, v in DEFAULT_LIMITS.items()) + ")")
@@ -114,6 +114,10 @@ def _run_suite(suite: str, args: argparse.Namespace, names: list[str] | None,
                            report=_say, families=args.families.split(",") if args.families
                            else None, polish_max_targets=args.polish_max_targets,
                            before=args.before)
+    if suite == "firstrun":
+        from .first_run import run_first_run
+
+        return run_first_run(names, time_limit=limit, seed=args.seed, report=_say)
     if suite == "control":
         from .control_suite import run_control
 

@@ -31,6 +31,8 @@ TARGETS = {
     "scaling": "2,000 targets x 10 vehicles <= 60 s and <= 2 GB; 10,000 targets <= 5 min",
     "regimes": "median t_f <= 1.01 x the OC polish up to 40 targets, <= 1.02 x the best of many "
                "at 200; spread over seeds <= 2 % in every family",
+    "firstrun": "a first run's t_f (empty numba cache) within the warm runs' run-to-run range; "
+                "compile time reported",
 }
 
 TITLES = {
@@ -40,6 +42,7 @@ TITLES = {
     "control": "d. Planner vs. optimal control (tourplan.baseline)",
     "scaling": "e. Scaling (plan + verify, verify alone)",
     "regimes": "f. Plan quality in every regime (seeded families generated here)",
+    "firstrun": "g. First run vs. warm run (compiled kernels outside the time limit)",
 }
 
 
@@ -126,6 +129,12 @@ def summary(key: str, rows: list[dict]) -> dict:
         if plain:
             out.update(ortools_mean_gap_pct=statistics.fmean(plain),
                        ortools_max_gap_pct=max(plain))
+    if base == "firstrun" and rows:
+        done = [r for r in rows if "error" not in r]
+        out["highlights"] = "; ".join(
+            f"{r['instance']}: cold t_f {min(r['cold_tf']):.1f}-{max(r['cold_tf']):.1f}, warm "
+            f"{min(r['warm_tf']):.1f}-{max(r['warm_tf']):.1f}, compile "
+            f"{max(r['cold_kernels_s']):.0f} s outside the limit" for r in done)
     if base == "scaling":
         orders = []
         for field, label in (("wall_s", "plan+verify"), ("verify_s", "verify alone")):
@@ -249,6 +258,8 @@ def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = Non
             lines += _scaling_table(suite) + ["", "![scaling](scaling.png)", ""]
         elif key == "regimes":
             lines += _regimes_table(suite) + [""]
+        elif key == "firstrun":
+            lines += _first_run_table(suite) + [""]
         for other in sorted(k for k in suites if k.startswith(key + "@")):
             lines += _before_after(key, other, suites)
     # Sections that other tools keep in the same file, between <!-- name:start/end --> marks.
@@ -309,6 +320,18 @@ def _control_table(suite: dict) -> list[str]:
     s = suite["summary"]
     body.append(["**median**", "", "", "", "", "", "", "", s.get("median_tf_ratio"),
                  s.get("median_wall_ratio"), "", s.get("median_polish_gain_pct")])
+    return _table(header, body)
+
+
+def _first_run_table(suite: dict) -> list[str]:
+    header = ["mission", "limit s", "cold t_f", "warm t_f", "compile s (cold)",
+              "load s (warm)", "cold median within warm range", "all verified"]
+    body = [[r["instance"], r.get("time_limit"), " / ".join(f"{t:.1f}" for t in r["cold_tf"]),
+             " / ".join(f"{t:.1f}" for t in r["warm_tf"]),
+             " / ".join(f"{t:.1f}" for t in r["cold_kernels_s"]),
+             " / ".join(f"{t:.1f}" for t in r["warm_kernels_s"]),
+             r["cold_within_warm_range"], r["all_verified"]]
+            for r in suite["rows"] if "error" not in r]
     return _table(header, body)
 
 

@@ -99,9 +99,11 @@ def test_shannon_target_beyond_one_pass_gets_a_loiter():
                       (Vehicle("v", 0.0, 0.0, speed, bandwidth),), Sensor.SHANNON)
     result = plan(mission, **FAST)
     assert result.ok
-    points = result.paths["v"]
-    angles = np.unwrap(np.arctan2(points[1:, 1], points[1:, 0] - 50.0))
-    assert abs(angles[-1] - angles[0]) > 2 * np.pi  # it circled the target, not only passed
+    # It flies laps over the target (a circle through it), not only one pass: the path comes
+    # within k/10 of the target in several separate runs of vertices.
+    close = np.hypot(*(result.paths["v"] - [50.0, 0.0]).T) < k / 10
+    passes = int(close[0]) + int(np.count_nonzero(close[1:] & ~close[:-1]))
+    assert passes >= 3
 
 
 def test_more_vehicles_than_targets():
@@ -157,3 +159,35 @@ def test_turn_radius_vehicle_avoids_loops_at_small_disks(sensor):
     assert result.ok
     assert result.tours[0].target_ids == ("c", "b", "a", "d")
     assert result.mission_time < 30.0
+
+
+def test_nothing_compiles_inside_the_time_limit():
+    """After `load_kernels` (which runs before the clock starts), planning compiles nothing:
+    a first run (empty numba cache) then spends its whole time limit searching, as a warm one
+    does. A numba dispatcher seeing a new argument type (e.g. a writable array where the
+    warm-up passed a read-only one) would compile, or load from the cache, inside the clock."""
+    from numba.core import event
+
+    from benchmarks.regimes_suite import family_mission
+    from tourplan.planner.pipeline import load_kernels
+
+    load_kernels()
+    compiled = []
+
+    class Compiles(event.Listener):
+        def on_start(self, ev):
+            compiled.append(f"{ev.data.get('dispatcher')} {ev.data.get('args')}")
+
+        def on_end(self, ev):
+            pass
+
+    listener = Compiles()
+    event.register("numba:compile", listener)
+    try:
+        for family in ("loiters_mixed", "mixed_speeds", "turn_fixed_ends"):
+            mission = family_mission(family, 0)
+            for sensor in Sensor:
+                plan(mission.replace(sensor=sensor), time_limit=0.5, seed=0)
+    finally:
+        event.unregister("numba:compile", listener)
+    assert compiled == []

@@ -110,13 +110,13 @@ def test_nothing_to_move_returns_the_input():
 
 
 def test_loiters_are_read_back_and_kept_as_they_were():
-    """A loiter circle in a polyline is recognised, and the program's starting point flies
-    the input's path again exactly."""
+    """A loiter circle in a polyline (through its target, as the planner flies them) is
+    recognised, and the program's starting point flies the input's path again exactly."""
     mission = Mission((Target("a", 10.0, 0.0, k=1.0, info=30.0),
                        Target("b", 20.0, 5.0, k=2.0, info=1.0)),
                       (Vehicle("v", 0.0, 0.0, speed=1.0, bandwidth=1.0),), Sensor.SHANNON)
-    turning = np.array([[9.5, 0.0], [19.0, 3.5]])
-    loiter = (np.array([10.0, 0.0]), 0.5, 9.0)
+    turning = np.array([[10.0, 0.0], [19.0, 3.5]])
+    loiter = (np.array([10.0, 0.5]), 0.5, 9.0)
     points = tour_path(np.zeros(2), turning, [loiter, None])
     tour = Tour("v", points, ("a", "b"))
     layout = _layout(mission, tour)

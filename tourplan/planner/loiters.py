@@ -1,26 +1,34 @@
 """Disk radii and loiters: the state that the planner's verify-and-repair rounds adjust.
 
 Under shannon, a target that even a pass straight through cannot satisfy is loitered over: a
-circle around it flown for as many radians as its requirement needs. A loiter is flown at the
-serving vehicle's own circle (its turn radius; a free-turn vehicle's the user's loiter radius,
-else k/2) with that vehicle's gain: before routing each loiter is sized for the vehicle that
-would fly it fastest, and once the routes are known, for the vehicle that flies it.
+circle through it flown for as many radians as its requirement needs, so that every lap passes
+over the target. A loiter is flown at the serving vehicle's own circle (its turn radius; a
+free-turn vehicle's the user's loiter radius, else k/2) with that vehicle's gain: before
+routing each loiter is sized for the vehicle that would fly it fastest, and once the routes
+are known, for the vehicle that flies it.
+
+A circle through the target rather than around it: for k well below the radius (a vehicle
+with a wide turn) the centred circle stays at range r all lap, collecting about k^4 / r^4 per
+metre, while the circle through it collects about a pass straight through per lap (4.4 k):
+on k = 2 m and a 15 m turn radius, 600 times more per lap; still 8 % more at r = k/2.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
+from scipy.integrate import quad
 
 from ..errors import InfeasibleError
 from ..geometry.polyline import segment_lengths
-from ..mission import Mission, Vehicle
+from ..mission import Mission, Sensor, Vehicle
 from ..sensing import rate
 
 __all__ = ["DEFAULT_LOITER_FRACTION", "MAX_LOITER_LAPS", "DiskState", "initial_state",
-           "start_loiter", "check_loiter", "loiter_circle", "assign_loiters"]
+           "start_loiter", "check_loiter", "loiter_circle", "loiter_rate", "assign_loiters"]
 
 # Loiter circle radius where the vehicle has no turn radius and the user gave none: this
 # fraction of the target's k. At r = k/2 a circle collects w ln 17 per second, so one lap
@@ -51,9 +59,25 @@ def loiter_circle(vehicle: Vehicle, k: float, loiter_radius: float | None) -> fl
     return loiter_radius if loiter_radius is not None else DEFAULT_LOITER_FRACTION * k
 
 
+@lru_cache(maxsize=4096)
+def loiter_rate(sensor: Sensor, k: float, radius: float) -> float:
+    """Information per metre of path (at unit gain w/V) on a circle of `radius` through the
+    target, averaged over a lap: at angle t from the target the range is 2 r sin(t/2).
+    Under low-snr a pass through the target already collects without bound (no loiter is
+    ever needed); the centred circle's rate stands in there, a lower bound."""
+    if Sensor(sensor) is Sensor.LOW_SNR:
+        return float(rate(sensor, k, radius))
+
+    def at(angle: float) -> float:
+        return float(rate(sensor, k, max(2.0 * radius * math.sin(angle / 2.0), 1e-300)))
+
+    lap, _ = quad(at, 0.0, math.pi, limit=200)  # symmetric: half a lap, log-singular at 0
+    return lap / math.pi
+
+
 def _loiter_seconds(mission: Mission, vehicle: Vehicle, j: int, radius: float) -> float:
     target = mission.targets[j]
-    return target.info / (vehicle.bandwidth * float(rate(mission.sensor, target.k, radius)))
+    return target.info / (vehicle.bandwidth * loiter_rate(mission.sensor, target.k, radius))
 
 
 def initial_state(mission: Mission, pass_radii: np.ndarray,
@@ -110,11 +134,12 @@ def _insert_cheapest(order: list[int], j: int, start: np.ndarray, centres: np.nd
 
 def start_loiter(mission: Mission, state: DiskState, j: int) -> None:
     """Turn target j into a loiter: enough angle to collect its requirement on its circle
-    at its loiter's gain."""
+    at its loiter's gain. The tour goes to the target itself (disk radius 0): the circle
+    starts and ends there."""
     target = mission.targets[j]
-    radius = state.loiter_radius[j]
-    per_metre = state.loiter_gain[j] * float(rate(mission.sensor, target.k, radius))
-    state.radii[j] = radius
+    radius = float(state.loiter_radius[j])
+    per_metre = state.loiter_gain[j] * loiter_rate(mission.sensor, target.k, radius)
+    state.radii[j] = 0.0
     state.loiter_sweep[j] = max(state.loiter_sweep[j], target.info / per_metre / radius)
     check_loiter(mission, state, j)
 

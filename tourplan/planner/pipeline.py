@@ -69,6 +69,8 @@ POLISH_MAX_ITERATIONS = 1500
 # iteration: --iterations 50 then searches about as much as the clock's first second.
 ROUTING_ITERATIONS_PER_ITERATION = 10
 _EXPECTED_VERIFICATIONS = 4  # refine-verify rounds after routing: first, repairs, growth
+# Fleets up to this size also try every free-end vehicle left idle (`_try_idling`).
+_IDLE_TRIALS_UP_TO = 4
 
 
 def plan(mission: Mission, params: PlannerParams | None = None, *,
@@ -159,6 +161,9 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> 
     if best is None:
         assert failure is not None
         raise failure
+    if not interrupted:
+        best, number = _try_idling(mission, best, routing_seconds / len(shrinks), rounds_after,
+                                   stop, params, callbacks, number)
     if not _within_range(best.tours):
         raise InfeasibleError(
             f"the paths leave the accepted range of +-{MAX_COORDINATE:g} m (turns or loiters "
@@ -190,6 +195,42 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> 
     log.info("plan: t_f %.6g s after %d repairs, %.2f s", result.mission_time, best.repairs, wall)
     callbacks.on_end(result.mission_time)
     return replace(result, solver=stats)
+
+
+def _try_idling(mission: Mission, best: _Variant, seconds: float, rounds_after: float,
+                stop: Stop, params: PlannerParams, callbacks: PlanCallbacks,
+                number: int) -> tuple[_Variant, int]:
+    """Replan with each free-end vehicle left at its start, and keep what is faster.
+
+    Routing and refinement see a proxy of the true cost; with a slow or turn-limited vehicle
+    in the fleet they can give it work that makes the mission slower than the same fleet
+    without it. A fleet of a few vehicles therefore also tries each one idle (its tour is its
+    start; the plan is verified on the whole fleet), so that an extra vehicle cannot make the
+    reported plan slower than the best one found without it."""
+    fleet = mission.vehicles
+    if not 2 <= len(fleet) <= _IDLE_TRIALS_UP_TO or len(mission.targets) > _SINGLE_VARIANT_ABOVE:
+        return best, number
+    for idle in (v for v in fleet if v.end is None):
+        if stop.clocked and stop.remaining_seconds() < seconds + rounds_after:
+            break
+        number += 1
+        callbacks.on_phase(f"routing and repairing, variant {number} (without {idle.id})")
+        rest = mission.replace(vehicles=tuple(v for v in fleet if v is not idle))
+        pass_radii = visibility_disks(rest).radii
+        routing_stop = (Stop(seconds=max(1e-3, min(seconds, stop.remaining_seconds())))
+                        if stop.clocked else
+                        Stop(iterations=ROUTING_ITERATIONS_PER_ITERATION * params.iterations))
+        try:
+            variant = _plan_variant(rest, initial_state(rest, pass_radii, params.loiter_radius),
+                                    pass_radii, best.shrink, routing_stop, stop, params)
+        except InfeasibleError:
+            continue
+        if variant.result.mission_time < best.result.mission_time:
+            tours = [*variant.tours, Tour(idle.id, np.array([idle.start]))]
+            best = replace(variant, tours=tours,
+                           result=verify(mission, {t.vehicle_id: t.points for t in tours}))
+            callbacks.on_best(best.result.mission_time)
+    return best, number
 
 
 def _within_range(tours: list[Tour] | tuple[Tour, ...]) -> bool:
@@ -270,6 +311,7 @@ def _verification_seconds(mission: Mission) -> float:
     cost grows with targets x path segments (about targets + vehicles segments per plan)."""
     sample = mission.positions[: min(len(mission.targets), 200)]
     path = np.vstack([mission.vehicles[0].start, sample])
+    path.setflags(write=False)  # as the tours' points are: the compiled kernel sees one type
     k = mission.visibility[: len(sample)]
     collected_information(mission.sensor, path[:2], 1.0, sample[:1], k[:1])  # load compiled code
     begun = time.perf_counter()

@@ -212,7 +212,7 @@ def _layout(mission: Mission, tour: Tour) -> _Layout:
     runs = _loiter_runs(points[:last], mission.positions[served]) if served else []
     if vehicle.turn_radius <= 0:
         turning, loiters, i = [], [], 1
-        for first, final, loiter in runs + [(last, last, None)]:
+        for first, final, loiter, _ in runs + [(last, last, None, None)]:
             turning.extend(points[i:first])
             loiters.extend([None] * (first - i))
             if loiter is not None:
@@ -223,9 +223,9 @@ def _layout(mission: Mission, tour: Tour) -> _Layout:
     # Targets between loiters go to vertices between them, in order.
     turning, loiters, i = [], [], 1
     pending: list[int] = []
-    run_of = {tuple(run[2][0]): run for run in runs}
+    run_of = {served[run[3]]: run[:3] for run in runs}
     for j in served:
-        run = run_of.pop(tuple(mission.positions[j]), None)
+        run = run_of.pop(j, None)
         if run is None:
             pending.append(j)
             continue
@@ -243,35 +243,45 @@ def _layout(mission: Mission, tour: Tour) -> _Layout:
 
 
 def _loiter_runs(points: np.ndarray, centres: np.ndarray
-                 ) -> list[tuple[int, int, tuple[np.ndarray, float, float]]]:
-    """Loiter circles in a polyline: (first vertex, last vertex, (centre, radius, sweep)) for
-    each run of at least _LOITER_RUN vertices equidistant from a served target's centre with
-    equal steps, in path order (vertex 0, the start, is never part of one)."""
+                 ) -> list[tuple[int, int, tuple[np.ndarray, float, float], int]]:
+    """Loiter circles in a polyline: (first vertex, last vertex, (centre, radius, sweep),
+    target) for each run of at least _LOITER_RUN vertices on one circle with equal steps that
+    starts at a served target (the planner's loiters start on the target they pass over), in
+    path order (vertex 0, the start, is never part of one); target indexes `centres`."""
     runs = []
-    i = 1
-    distances = np.hypot(points[:, None, 0] - centres[None, :, 0],
-                         points[:, None, 1] - centres[None, :, 1])
     steps = np.r_[segment_lengths(points), np.nan]
-    while i < len(points):
-        found = None
-        for c in range(len(centres)):
-            radius = distances[i, c]
-            j = i
-            while (j + 1 < len(points) and abs(distances[j + 1, c] - radius) <= 1e-9 * radius
-                   and abs(steps[j] - steps[i]) <= 1e-6 * steps[i]):
-                j += 1
-            if j - i + 1 >= _LOITER_RUN and radius > 0:
-                found = (c, j)
-                break
-        if found is None:
+    near = 1e-9 * max(1.0, float(np.abs(points).max()))
+    i = 1
+    while i + _LOITER_RUN - 1 < len(points):
+        at = np.flatnonzero(np.hypot(*(centres - points[i]).T) <= near)
+        centre = _circumcentre(*points[i:i + 3]) if at.size else None
+        if centre is None:
             i += 1
             continue
-        c, j = found
-        angles = np.arctan2(points[i:j + 1, 1] - centres[c, 1], points[i:j + 1, 0] - centres[c, 0])
+        radius = float(np.hypot(*(points[i] - centre)))
+        j = i
+        while (j + 1 < len(points)
+               and abs(np.hypot(*(points[j + 1] - centre)) - radius) <= 1e-7 * radius
+               and abs(steps[j] - steps[i]) <= 1e-6 * steps[i]):
+            j += 1
+        if j - i + 1 < _LOITER_RUN:
+            i += 1
+            continue
+        angles = np.arctan2(points[i:j + 1, 1] - centre[1], points[i:j + 1, 0] - centre[0])
         turns = (np.diff(angles) + math.pi) % (2 * math.pi) - math.pi
-        runs.append((i, j, (centres[c].copy(), float(distances[i, c]), float(turns.sum()))))
+        runs.append((i, j, (centre, radius, float(turns.sum())), int(at[0])))
         i = j + 1
     return runs
+
+
+def _circumcentre(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray | None:
+    """The centre of the circle through three points (None when they are collinear)."""
+    ab, ac = b - a, c - a
+    cross = 2.0 * (ab[0] * ac[1] - ab[1] * ac[0])
+    if abs(cross) <= 1e-12 * float(np.dot(ab, ab) + np.dot(ac, ac)):
+        return None
+    ab2, ac2 = float(np.dot(ab, ab)), float(np.dot(ac, ac))
+    return a + np.array([ac[1] * ab2 - ab[1] * ac2, ab[0] * ac2 - ac[0] * ab2]) / cross
 
 
 def _assign(vertices: np.ndarray, targets: np.ndarray) -> list[np.ndarray]:

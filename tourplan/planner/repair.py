@@ -6,11 +6,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..mission import Mission, Sensor
-from ..sensing import rate
 from ..stop import Stop
 from ..tours import Tour
 from ..verification import Verification
-from .loiters import DiskState, check_loiter, start_loiter
+from .loiters import DiskState, check_loiter, loiter_rate, start_loiter
 from .tours import refine_and_verify
 
 __all__ = ["repair", "grow_surplus"]
@@ -28,8 +27,8 @@ def repair(mission: Mission, state: DiskState, result: Verification,
         target = mission.targets[j]
         if state.loiter_sweep[j] > 0:
             missing = target.info - result.collected[j]
-            per_metre = state.loiter_gain[j] * float(rate(mission.sensor, target.k,
-                                                         state.loiter_radius[j]))
+            per_metre = state.loiter_gain[j] * loiter_rate(mission.sensor, target.k,
+                                                           float(state.loiter_radius[j]))
             state.loiter_sweep[j] += 1.1 * missing / per_metre / state.loiter_radius[j] + 1e-3
             check_loiter(mission, state, j)
             continue

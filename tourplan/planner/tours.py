@@ -3,6 +3,8 @@ and the order of turn-radius routes chosen by the length they really fly."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..geometry import path_length, shortest_through_disks, tour_path
@@ -46,12 +48,23 @@ def refined_tour(mission: Mission, vehicle: Vehicle, order: list[int], state: Di
     centres = mission.positions[index]
     turning = shortest_through_disks(np.asarray(vehicle.start), centres, state.radii[index],
                                      None if vehicle.end is None else np.asarray(vehicle.end))
-    loiters = [(centres[i], float(state.loiter_radius[j]), float(state.loiter_sweep[j]))
+    loiters = [_loiter_through(centres[i], turning[i - 1] if i else np.asarray(vehicle.start),
+                               float(state.loiter_radius[j]), float(state.loiter_sweep[j]))
                if state.loiter_sweep[j] > 0 else None for i, j in enumerate(order)]
     points = tour_path(np.asarray(vehicle.start), turning, loiters,
                        turn_radius=vehicle.turn_radius, start_heading=vehicle.heading,
                        end=None if vehicle.end is None else np.asarray(vehicle.end))
     return Tour(vehicle.id, points, tuple(mission.targets[j].id for j in order))
+
+
+def _loiter_through(target: np.ndarray, before: np.ndarray, radius: float, sweep: float
+                    ) -> tuple[np.ndarray, float, float]:
+    """The loiter circle through a target, entered there along the way the vehicle arrives
+    (from `before`) and flown counter-clockwise: its centre is one radius to the left."""
+    arrival = target - before
+    heading = math.atan2(arrival[1], arrival[0]) if np.hypot(*arrival) > 0 else 0.0
+    centre = target + radius * np.array([-math.sin(heading), math.cos(heading)])
+    return centre, radius, sweep
 
 
 def refine_and_verify(mission: Mission, orders: list[list[int]], state: DiskState

@@ -56,10 +56,11 @@ def _physical_lines(text: str, start: _RecordStart) -> Iterator[str]:
         yield "\n" if at_start and line.lstrip().startswith("#") else line
 
 
-def records(text: str, file: str, known: tuple[str, ...], required: tuple[str, ...]
-            ) -> Iterator[Row]:
+def records(text: str, file: str, known: tuple[str, ...], required: tuple[str, ...],
+            check_header: Callable[[list[str], int], None] | None = None) -> Iterator[Row]:
     """The records of a CSV text as Rows, after checking its header against the `known`
-    and `required` column names; an InputError (file, line, column) for anything malformed.
+    and `required` column names (and `check_header(header, line)`, for rules between
+    columns); an InputError (file, line, column) for anything malformed.
     An empty column at the end of the header is taken as the sheet's blank right margin
     (allowed while the cells below it are empty)."""
     text = text.removeprefix("\ufeff")
@@ -80,6 +81,8 @@ def records(text: str, file: str, known: tuple[str, ...], required: tuple[str, .
                 while len(header) > 1 and not header[-1]:
                     header.pop()
                 _check_header(header, file, line, known, required)
+                if check_header is not None:
+                    check_header(header, line)
                 continue
             if len(record) != len(header):
                 if len(record) < len(header) or any(cell.strip()

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tourplan.geography import GeoFrame
+
 HERE = Path(__file__).parent
 
 
@@ -51,6 +53,36 @@ def auv_mines() -> None:
           "Two AUVs launched from the ship; AUV2 turns on an 8 m radius and returns")
 
 
+# Where the geographic AUV mission's ship lies: the North Sea off Zeebrugge, Belgium, about
+# 10 km from the beach, in water where First and Second World War mines are still found.
+AUV_SHIP = (51.40, 3.05)
+
+
+def auv_mines_geo() -> None:
+    """The AUV mission placed on the Earth: its x, y (metres east and north of the ship) as
+    WGS84 lat, lon to 1e-7 degrees (about 1 cm)."""
+    frame = GeoFrame(*AUV_SHIP)
+    columns = {"x": "lon", "y": "lat", "end_x": "end_lon", "end_y": "end_lat",
+               "true_x": "true_lon", "true_y": "true_lat"}
+    for name in ("targets", "vehicles"):
+        lines = (HERE / "auv_mines" / f"{name}.csv").read_text(encoding="utf-8").splitlines()
+        table = list(csv.reader(line for line in lines if not line.startswith("#")))
+        header, rows = table[0], table[1:]
+        for x_name, y_name in (("x", "y"), ("end_x", "end_y"), ("true_x", "true_y")):
+            if x_name not in header:
+                continue
+            i, j = header.index(x_name), header.index(y_name)
+            for row in rows:
+                if row[i]:
+                    lon, lat = frame.to_lonlat([float(row[i]), float(row[j])])[0]
+                    row[i], row[j] = f"{lat:.7f}", f"{lon:.7f}"
+            header[i], header[j] = columns[y_name], columns[x_name]
+        comment = lines[0].removeprefix("# ").replace(" (metres)", "")
+        write(HERE / "auv_mines_geo" / f"{name}.csv", header, rows,
+              f"{comment}; WGS84 lat, lon off Zeebrugge (North Sea), ship at "
+              f"{AUV_SHIP[0]} N {AUV_SHIP[1]} E")
+
+
 def clustered() -> None:
     """Three tight groups of well-visible targets (their disks overlap into clusters) and a
     few isolated, poorly visible ones."""
@@ -85,5 +117,6 @@ def large() -> None:
 
 if __name__ == "__main__":
     auv_mines()
+    auv_mines_geo()
     clustered()
     large()

@@ -44,13 +44,49 @@ def _mission_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--vehicles", required=True, help="vehicles.csv")
     parser.add_argument("--sensor", choices=[s.value for s in Sensor], default="low-snr",
                         help="information rate model (default: low-snr)")
+    _frame_arguments(parser)
+
+
+# --- geographic missions (issue 17): where x, y lie on the Earth ---
+def _origin(text: str) -> tuple[float, float]:
+    """--origin LAT,LON in WGS84 degrees."""
+    parts = text.split(",")
+    try:
+        lat, lon = (float(part) for part in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be LAT,LON in degrees (e.g. 51.4,3.1), got "
+                                         f"{text!r}") from None
+    if not (abs(lat) <= 90 and abs(lon) <= 180):
+        raise argparse.ArgumentTypeError(f"latitude must be within +-90 and longitude within "
+                                         f"+-180 degrees, got {text!r}")
+    return lat, lon
+
+
+def _frame_arguments(parser: argparse.ArgumentParser) -> None:
+    frame = parser.add_mutually_exclusive_group()
+    frame.add_argument("--origin", type=_origin, default=None, metavar="LAT,LON",
+                       help="place a mission in metres on the Earth: x east, y north of this "
+                       "point (WGS84 degrees; write --origin=-33.9,18.4 for a negative "
+                       "latitude); outputs then carry lat, lon too")
+    frame.add_argument("--crs", default=None, metavar="EPSG:NNNN",
+                       help="read x, y in this projected CRS (e.g. EPSG:32631, UTM 31N); the "
+                       "mission is planned in a local frame centred on it")
+
+
+def _read_mission(args: argparse.Namespace):
+    """The mission the command's arguments name, placed where --origin or --crs say."""
+    from ..io import read_mission
+
+    return read_mission(args.targets, args.vehicles, args.sensor, origin=args.origin,
+                        crs=args.crs)
+# --- end geographic missions ---
 
 
 def _verify_command(args: argparse.Namespace) -> int:
-    from ..io import read_mission, read_waypoints
+    from ..io import read_waypoints
     from ..verification import verify
 
-    mission = read_mission(args.targets, args.vehicles, args.sensor)
+    mission = _read_mission(args)
     paths = read_waypoints(args.waypoints, mission)
     result = verify(mission, paths)
     if args.json:
@@ -87,12 +123,12 @@ def _positive_float(text: str) -> float:
 def _plan_command(args: argparse.Namespace) -> int:
     from contextlib import nullcontext
 
-    from ..io import read_mission, write_plan
+    from ..io import write_plan
     from ..planner import PlannerParams, plan, plan_with_confidence
     from .progress import PlanProgress
 
     _check_output_folder(args.out)
-    mission = read_mission(args.targets, args.vehicles, args.sensor)
+    mission = _read_mission(args)
     params = PlannerParams(time_limit=args.time_limit, iterations=args.iterations,
                            seed=args.seed, loiter_radius=args.loiter_radius,
                            keep_best_on_interrupt=args.keep_best)
@@ -118,12 +154,12 @@ def _plan_command(args: argparse.Namespace) -> int:
 def _simulate_command(args: argparse.Namespace) -> int:
     from rich.progress import Progress
 
-    from ..io import read_mission, simulation_json, write_simulation
+    from ..io import simulation_json, write_simulation
     from ..simulate import simulate
     from .summary import table
 
     _check_output_folder(args.out)
-    mission = read_mission(args.targets, args.vehicles, args.sensor)
+    mission = _read_mission(args)
     options = dict(runs=args.runs, seed=args.seed, replan_time_limit=args.replan_time_limit,
                    replan_iterations=args.replan_iterations, dt=args.dt,
                    closed_loop=not args.open_loop,
@@ -216,12 +252,12 @@ def _baseline_command(args: argparse.Namespace) -> int:
     import time
 
     from ..baseline import solve_baseline, warm_start_plan
-    from ..io import read_mission, write_plan
+    from ..io import write_plan
     from .summary import table
 
     started = time.perf_counter()
     _check_output_folder(args.out)
-    mission = read_mission(args.targets, args.vehicles, args.sensor)
+    mission = _read_mission(args)
     _baseline_params(args, time_limit=args.time_limit)  # bad settings stop here, before work
     initial = None if args.cold else warm_start_plan(
         mission, time_limit=args.planner_time_limit, iterations=args.planner_iterations,
@@ -254,14 +290,14 @@ def _compare_command(args: argparse.Namespace) -> int:
     import time
 
     from ..baseline import compare
-    from ..io import atomic_directory, read_mission
+    from ..io import atomic_directory
     from ..plotting import save_comparison_picture
     from .summary import table
 
     started = time.perf_counter()
     if args.out:
         _check_output_folder(args.out)
-    mission = read_mission(args.targets, args.vehicles, args.sensor)
+    mission = _read_mission(args)
     result = compare(mission, params=_baseline_params(args, time_limit=_left_of(
                          args.time_limit, started)),
                      planner_time_limit=args.planner_time_limit,
@@ -325,9 +361,11 @@ def build_parser() -> argparse.ArgumentParser:
     verify_parser = commands.add_parser(
         "verify", help="integrate what given paths collect about every target")
     verify_parser.add_argument("targets", help="targets.csv")
-    verify_parser.add_argument("waypoints", help="waypoints.csv (vehicle,seq,x,y[,t])")
+    verify_parser.add_argument("waypoints", help="waypoints.csv (vehicle,seq,x,y[,t]; "
+                               "lat,lon instead of or beside x,y for a geolocated mission)")
     verify_parser.add_argument("--vehicles", required=True, help="vehicles.csv")
     verify_parser.add_argument("--sensor", choices=[s.value for s in Sensor], default="low-snr")
+    _frame_arguments(verify_parser)
     verify_parser.add_argument("--json", action="store_true", help="one JSON object on stdout")
     verify_parser.set_defaults(run=_verify_command)
 

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InfeasibleError, InputError
-from ..io import parse_targets, parse_vehicles
+from ..io import parse_mission
 from ..io.readers import TARGET_COLUMNS, VEHICLE_COLUMNS
-from ..mission import Mission, Sensor
+from ..mission import Mission
 
 __all__ = ["Task", "fingerprint", "input_reason", "run_task"]
 
@@ -77,9 +77,9 @@ def run_task(task: Task, targets_text: str, vehicles_text: str) -> dict:
     started = time.perf_counter()
     outcome: dict = {"status": "ok", "error": "", "files": {}}
     try:
-        mission = Mission(tuple(parse_targets(targets_text, task.targets_file)),
-                          tuple(parse_vehicles(vehicles_text, task.vehicles_file)),
-                          Sensor(task.sensor), name=task.name)
+        mission = parse_mission(targets_text, vehicles_text, targets_file=task.targets_file,
+                                vehicles_file=task.vehicles_file, sensor=task.sensor,
+                                name=task.name)
         outcome["targets"] = len(mission.targets)
         with tempfile.TemporaryDirectory(prefix="tourplan-batch-") as scratch:
             folder = Path(scratch) / "out"

@@ -4,6 +4,7 @@ simulations (every output folder is replaced atomically)."""
 from .csv_table import Cells, Row, records
 from .folders import atomic_directory
 from .readers import (
+    parse_mission,
     parse_targets,
     parse_vehicles,
     parse_waypoints,
@@ -20,6 +21,7 @@ __all__ = [
     "Cells",
     "Row",
     "records",
+    "parse_mission",
     "parse_targets",
     "parse_vehicles",
     "parse_waypoints",

@@ -17,6 +17,7 @@ import stat
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,6 +26,9 @@ from ..geography import MAX_FRAME_RADIUS, GeoFrame, crs_to_lonlat, projected_crs
 from ..geometry.polyline import segment_lengths
 from ..mission import MAX_COORDINATE, Mission, Sensor, Target, Vehicle
 from .csv_table import Cells, Row, records
+
+if TYPE_CHECKING:
+    from pyproj import CRS
 
 __all__ = [
     "parse_targets",
@@ -340,7 +344,7 @@ def _moved(item: Target | Vehicle, points: dict[_Pair, tuple[float, float]]):
     return replace(item, **changes)
 
 
-def _placed(sheets: list[_Sheet], origin: tuple[float, float] | None, crs: str | None
+def _placed(sheets: list[_Sheet], origin: tuple[float, float] | None, crs: CRS | None
             ) -> tuple[list[list], GeoFrame | None]:
     """The sheets' items in the mission's planning frame, and that frame (None: local metres
     with no place on the Earth). Geographic points (or x, y in `crs`) go to a GeoFrame
@@ -368,10 +372,11 @@ def _placed(sheets: list[_Sheet], origin: tuple[float, float] | None, crs: str |
     if origin is not None:
         frame, local = GeoFrame(*origin), written
     else:
-        lonlat = written if first.geographic else crs_to_lonlat(projected_crs(crs), written)
+        lonlat = written if first.geographic else crs_to_lonlat(crs, written)
         for (s, i, pair, _), ok in zip(where, np.isfinite(lonlat).all(axis=1), strict=True):
             if not ok:
-                raise InputError(f"this x, y lies outside what {crs} can place on the Earth",
+                raise InputError(f"this x, y lies outside what {crs.name} can place on the "
+                                 "Earth",
                                  file=sheets[s].file, line=sheets[s].lines[i],
                                  column=pair.metric[0])
         frame = GeoFrame.centred_on(lonlat)
@@ -496,9 +501,10 @@ def parse_mission(targets_text: str, vehicles_text: str, *, targets_file: str = 
     lat, lon files (or x, y in a projected `crs` such as "EPSG:32631") are planned in a
     GeoFrame centred on all their points; `origin` = (lat, lon) puts metric x, y on the
     Earth as metres east and north of it; otherwise x, y stay local metres."""
+    projection = None if crs is None else projected_crs(crs)  # refused before the files
     sheets = [_target_sheet(targets_text, targets_file),
               _vehicle_sheet(vehicles_text, vehicles_file)]
-    (targets, vehicles), frame = _placed(sheets, origin, crs)
+    (targets, vehicles), frame = _placed(sheets, origin, projection)
     return Mission(tuple(targets), tuple(vehicles), Sensor(sensor), name=name, frame=frame)
 
 

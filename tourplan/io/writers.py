@@ -23,18 +23,22 @@ __all__ = ["atomic_directory", "waypoints_csv", "plan_json", "plan_geojson", "wr
 
 def waypoints_csv(plan: Plan) -> str:
     """vehicle,seq,x,y,t: each vehicle's polyline from its start at t = 0; t grows by
-    segment length / speed. Numbers are written in full (repr) so that verify re-reads them
-    exactly."""
+    segment length / speed. A geolocated mission adds lat,lon beside x,y (x, y stay the
+    planning frame's metres). Numbers are written in full (repr) so that verify re-reads
+    them exactly."""
+    frame = plan.mission.frame
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["vehicle", "seq", "x", "y", "t"])
+    writer.writerow(["vehicle", "seq", "x", "y"] + (["lat", "lon"] if frame else []) + ["t"])
     speeds = {v.id: v.speed for v in plan.mission.vehicles}
     for tour in plan.tours:
         steps = segment_lengths(tour.points)
         times = np.concatenate([[0.0], np.cumsum(steps)]) / speeds[tour.vehicle_id]
-        for seq, ((x, y), t) in enumerate(zip(tour.points, times, strict=True)):
+        lonlat = frame.to_lonlat(tour.points) if frame else [()] * len(tour.points)
+        for seq, ((x, y), degrees, t) in enumerate(zip(tour.points, lonlat, times,
+                                                       strict=True)):
             writer.writerow([tour.vehicle_id, seq, repr(float(x)), repr(float(y)),
-                             repr(float(t))])
+                             *(repr(float(v)) for v in degrees[::-1]), repr(float(t))])
     return buffer.getvalue()
 
 
@@ -69,34 +73,62 @@ def plan_json(plan: Plan) -> dict:
         "end_errors": list(result.end_errors),
         "solver": plan.solver.to_dict() if plan.solver is not None else {},
         "bound": plan.bound.to_dict() if plan.bound is not None else None,
+        "frame": plan.mission.frame.to_dict() if plan.mission.frame is not None else None,
     }
 
 
+# Decimal places of GeoJSON degrees: 1e-7 degrees is about 1 cm.
+GEOJSON_DECIMALS = 7
+# How a GeoJSON in local metres declares them (a foreign member, RFC 7946 section 6.1).
+LOCAL_FRAME = "local metres (x east, y north), not geolocated: not WGS84 despite RFC 7946"
+
+
 def plan_geojson(plan: Plan) -> dict:
-    """Paths as LineStrings, targets as Points, visibility disks as Polygons, with ids."""
-    from ..geometry import disk_polygons  # shapely stays in the geometry module
+    """Paths as LineStrings (a Point for a vehicle that does not move), targets as Points,
+    visibility disks as Polygons with counter-clockwise rings, with ids. RFC 7946 (WGS84
+    lon, lat to 1e-7 degrees) for a geolocated mission; otherwise the same features in local
+    metres, declared so in the "tourplan:frame" member."""
+    import shapely  # the GIS output's geometry library, off the planner's import path
+
+    from ..geometry import disk_polygons
+
+    frame = plan.mission.frame
+
+    def coordinates(xy: np.ndarray) -> list[list[float]]:
+        if frame is None:
+            return np.asarray(xy, dtype=float).reshape(-1, 2).tolist()
+        return np.round(frame.to_lonlat(xy), GEOJSON_DECIMALS).tolist()
 
     features = []
     for tour in plan.tours:
-        coordinates = tour.points.tolist() if len(tour.points) > 1 else tour.points.tolist() * 2
+        moves = bool(segment_lengths(tour.points).sum() > 0)
+        geometry = ({"type": "LineString", "coordinates": coordinates(tour.points)} if moves
+                    else {"type": "Point", "coordinates": coordinates(tour.points[0])[0]})
         features.append({"type": "Feature",
                          "properties": {"kind": "path", "vehicle": tour.vehicle_id},
-                         "geometry": {"type": "LineString", "coordinates": coordinates}})
+                         "geometry": geometry})
     clusters = plan.clusters or tuple(-1 for _ in plan.mission.targets)
     for target, cluster in zip(plan.mission.targets, clusters, strict=True):
         features.append({"type": "Feature",
                          "properties": {"kind": "target", "id": target.id, "k": target.k,
                                         "required": target.info, "cluster": int(cluster)},
-                         "geometry": {"type": "Point", "coordinates": [target.x, target.y]}})
+                         "geometry": {"type": "Point",
+                                      "coordinates": coordinates([target.x, target.y])[0]}})
     if plan.disk_radii is not None:
         for target, ring in zip(plan.mission.targets,
                                 disk_polygons(plan.mission.positions, plan.disk_radii),
                                 strict=True):
             if ring is not None:
+                # Oriented in metres: the frame keeps orientation, so the ring stays
+                # counter-clockwise in lon, lat.
+                exterior = shapely.geometry.polygon.orient(shapely.Polygon(ring)).exterior
                 features.append({"type": "Feature",
                                  "properties": {"kind": "visibility_disk", "id": target.id},
-                                 "geometry": {"type": "Polygon", "coordinates": [ring]}})
-    return {"type": "FeatureCollection", "features": features}
+                                 "geometry": {"type": "Polygon", "coordinates": [
+                                     coordinates(np.asarray(exterior.coords))]}})
+    collection: dict = {"type": "FeatureCollection", "features": features}
+    collection["tourplan:frame"] = frame.to_dict() if frame is not None else LOCAL_FRAME
+    return collection
 
 
 def _write_waypoints(plan: Plan, folder: Path) -> None:

@@ -172,7 +172,10 @@ def _header_check(file: str, pairs: tuple[_Pair, ...], header: _Header, *,
         header.metric = any(c in names for pair in pairs for c in pair.metric)
         header.geographic = any(c in names for pair in pairs for c in pair.geographic)
         if header.metric and header.geographic and not both:
-            column = next(c for pair in pairs for c in pair.geographic if c in names)
+            # the position's frame is the file's; a column of the other frame is the intruder
+            positioned = any(c in names for c in POSITION.metric)
+            column = next(c for c in names for pair in pairs
+                          if c in pair.columns(geographic=positioned))
             raise InputError("mixes x, y columns (metres) with lat, lon columns (degrees): "
                              "give every point in one frame", file=file, line=line,
                              column=column)

@@ -47,7 +47,7 @@ def _pairs(frame: GeoFrame, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 @pytest.mark.parametrize("lat", [0.0, 51.4, -70.0])
 def test_frame_distances_are_within_0_1_percent_of_the_geodesic_over_50_km(lat):
     """Points over a 50 km mission: every distance in the frame within 0.1 % of pyproj.Geod
-    (measured: 3e-4 % at most, the r^2 / 6R^2 of an azimuthal-equidistant frame)."""
+    (measured: 3.6e-4 % at most, the r^2 / 6R^2 of an azimuthal-equidistant frame)."""
     rng = np.random.default_rng(1)
     corner = np.array([3.0, lat])
     # a 50 km square of lon, lat from its south-west corner

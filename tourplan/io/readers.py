@@ -420,7 +420,7 @@ def parse_waypoints(text: str, mission: Mission, file: str = "<waypoints>"
     to WAYPOINT_AGREEMENT metres.
     """
     header = _Header()
-    rows: list[tuple[str, int, tuple | None, tuple | None, float | None, int]] = []
+    entries: list[tuple[str, int, tuple | None, tuple | None, float | None, int]] = []
     for row in records(text, file, WAYPOINT_COLUMNS, WAYPOINT_REQUIRED,
                        _header_check(file, (POSITION,), header, both=True)):
         if header.geographic and mission.frame is None:
@@ -433,16 +433,16 @@ def parse_waypoints(text: str, mission: Mission, file: str = "<waypoints>"
             raise cells.error(f"vehicle {vehicle!r} is not in the vehicles file", "vehicle")
         seq = cells.number("seq", check=lambda v: v >= 0 and v == int(v),
                            rule="a whole number >= 0")
-        rows.append((vehicle, int(seq),
+        entries.append((vehicle, int(seq),
                      _point(cells, POSITION, False) if header.metric else None,
                      _point(cells, POSITION, True) if header.geographic else None,
                      cells.number("t", optional=True, check=lambda v: v >= 0, rule=">= 0"),
                      row.line))
-    if not rows:
+    if not entries:
         raise _norecords(file)
-    points = _waypoint_points(rows, mission.frame, file)
+    points = _waypoint_points(entries, mission.frame, file)
     by_vehicle: dict[str, list[tuple[int, float, float, float | None, int]]] = {}
-    for (vehicle, seq, _, _, t, line), (x, y) in zip(rows, points, strict=True):
+    for (vehicle, seq, _, _, t, line), (x, y) in zip(entries, points, strict=True):
         by_vehicle.setdefault(vehicle, []).append((seq, x, y, t, line))
     paths = {}
     for vehicle_id, rows in by_vehicle.items():

@@ -101,13 +101,15 @@ def _overlap_components(centres: np.ndarray, radii: np.ndarray,
 
 def disk_polygons(centres: np.ndarray, radii: np.ndarray,
                   quad_segs: int = 16) -> list[list[list[float]] | None]:
-    """Each disk's exterior ring as [[x, y], ...] (GeoJSON order), None for a zero radius."""
+    """Each disk's exterior ring as [[x, y], ...] (GeoJSON order: closed, counter-clockwise,
+    as RFC 7946 asks of exterior rings), None for a zero radius."""
     import shapely  # only the GIS output needs polygons: keep it off the planner's import path
 
     rings: list[list[list[float]] | None] = []
     for centre, radius in zip(np.asarray(centres), np.asarray(radii), strict=True):
         if radius > 0:
-            polygon = shapely.Point(centre).buffer(float(radius), quad_segs=quad_segs)
+            polygon = shapely.geometry.polygon.orient(
+                shapely.Point(centre).buffer(float(radius), quad_segs=quad_segs))
             rings.append([list(xy) for xy in polygon.exterior.coords])
         else:
             rings.append(None)

@@ -88,9 +88,7 @@ def plan_geojson(plan: Plan) -> dict:
     visibility disks as Polygons with counter-clockwise rings, with ids. RFC 7946 (WGS84
     lon, lat to 1e-7 degrees) for a geolocated mission; otherwise the same features in local
     metres, declared so in the "tourplan:frame" member."""
-    import shapely  # the GIS output's geometry library, off the planner's import path
-
-    from ..geometry import disk_polygons
+    from ..geometry import disk_polygons  # shapely stays in the geometry module
 
     frame = plan.mission.frame
 
@@ -119,13 +117,11 @@ def plan_geojson(plan: Plan) -> dict:
                                 disk_polygons(plan.mission.positions, plan.disk_radii),
                                 strict=True):
             if ring is not None:
-                # Oriented in metres: the frame keeps orientation, so the ring stays
-                # counter-clockwise in lon, lat.
-                exterior = shapely.geometry.polygon.orient(shapely.Polygon(ring)).exterior
+                # counter-clockwise in metres, and so in lon, lat: the frame keeps orientation
                 features.append({"type": "Feature",
                                  "properties": {"kind": "visibility_disk", "id": target.id},
-                                 "geometry": {"type": "Polygon", "coordinates": [
-                                     coordinates(np.asarray(exterior.coords))]}})
+                                 "geometry": {"type": "Polygon",
+                                              "coordinates": [coordinates(ring)]}})
     collection: dict = {"type": "FeatureCollection", "features": features}
     collection["tourplan:frame"] = frame.to_dict() if frame is not None else LOCAL_FRAME
     return collection

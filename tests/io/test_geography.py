@@ -293,6 +293,8 @@ def test_geojson_is_rfc_7946_for_a_geolocated_mission(geographic_plan):
     for disk in disks:
         ring = disk["coordinates"][0]
         assert ring[0] == ring[-1] and shapely.LinearRing(ring).is_ccw
+    assert all(shapely.geometry.shape(f["geometry"]).is_valid for f in document["features"])
+    assert "crs" not in document  # RFC 7946 dropped it: WGS84 is implied
     assert document["tourplan:frame"]["lat"] == geographic_plan.mission.frame.lat
     assert plan_json(geographic_plan)["frame"]["lon"] == geographic_plan.mission.frame.lon
 

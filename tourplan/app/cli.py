@@ -84,6 +84,21 @@ def _positive_float(text: str) -> float:
     return value
 
 
+# --- report (issue 17): --report adds plan.html; the page is built in tourplan.io.report ---
+def _report_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--report", action="store_true",
+                        help="also write plan.html: an offline, self-contained page with the "
+                        "map, a time slider, per-target hover, the vehicle table and the "
+                        "solver's record")
+
+
+def _formats(args: argparse.Namespace) -> list[str]:
+    from ..io.writers import DEFAULT_FORMATS
+
+    return [*DEFAULT_FORMATS, *(["html"] if args.report else [])]
+# --- end report ---
+
+
 def _plan_command(args: argparse.Namespace) -> int:
     from contextlib import nullcontext
 
@@ -107,11 +122,11 @@ def _plan_command(args: argparse.Namespace) -> int:
               file=sys.stderr)
     if not result.ok:  # the planner only returns verified plans; never write one that is not
         raise SolverError("internal: the plan did not verify; nothing was written")
-    write_plan(result, args.out, picture=not args.no_picture)
+    write_plan(result, args.out, formats=_formats(args), picture=not args.no_picture)
     if not args.quiet:
         print(plan_summary(result))
         print(f"wrote {args.out}/waypoints.csv, plan.json, plan.geojson"
-              + ("" if args.no_picture else ", plan.png"))
+              + ("" if args.no_picture else ", plan.png") + (", plan.html" if args.report else ""))
     return EXIT_INTERRUPTED if result.solver.interrupted else EXIT_OK
 
 
@@ -228,7 +243,7 @@ def _baseline_command(args: argparse.Namespace) -> int:
         seed=args.seed)
     params = _baseline_params(args, time_limit=_left_of(args.time_limit, started))
     result = solve_baseline(mission, params=params, initial=initial)
-    write_plan(result, args.out, picture=not args.no_picture)
+    write_plan(result, args.out, formats=_formats(args), picture=not args.no_picture)
     stats = result.solver
     if not args.quiet:
         print(plan_summary(result))
@@ -239,7 +254,7 @@ def _baseline_command(args: argparse.Namespace) -> int:
         print(f"best start: {stats.winner}; N = {stats.final_nodes}; "
               f"wall time {stats.wall_s:.3g} s")
         print(f"wrote {args.out}/waypoints.csv, plan.json, plan.geojson"
-              + ("" if args.no_picture else ", plan.png"))
+              + ("" if args.no_picture else ", plan.png") + (", plan.html" if args.report else ""))
     if stats.warm_start_kept:
         print("tourplan: the reference did not improve on the planner (its warm start is "
               "returned)", file=sys.stderr)
@@ -351,6 +366,7 @@ def build_parser() -> argparse.ArgumentParser:
                              help="on Ctrl-C, write the best verified plan found so far (if "
                              "there is one) instead of nothing")
     plan_parser.add_argument("--no-picture", action="store_true", help="skip plan.png")
+    _report_argument(plan_parser)
     plan_parser.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     plan_parser.set_defaults(run=_plan_command)
 
@@ -417,6 +433,7 @@ def build_parser() -> argparse.ArgumentParser:
     baseline_parser.add_argument("--cold", action="store_true",
                                  help="cold starts only (no warm start from the planner)")
     baseline_parser.add_argument("-q", "--quiet", action="store_true", help="no summary")
+    _report_argument(baseline_parser)
     baseline_parser.set_defaults(run=_baseline_command)
     compare_parser = commands.add_parser(
         "compare", help="planner and baseline side by side: t_f, satisfaction, wall time")

@@ -113,6 +113,12 @@ def _write_geojson(plan: Plan, folder: Path) -> None:
                                          encoding="utf-8")
 
 
+def _write_report(plan: Plan, folder: Path) -> None:
+    from .report import report_html  # plotly only when a report is asked for
+
+    (folder / "plan.html").write_text(report_html(plan), encoding="utf-8")
+
+
 def _write_picture(plan: Plan, folder: Path) -> None:
     from ..plotting import save_plan_picture  # matplotlib only when a picture is made
 
@@ -125,6 +131,7 @@ FORMATS: dict[str, Callable[[Plan, Path], None]] = {
     "json": _write_json,
     "geojson": _write_geojson,
     "png": _write_picture,
+    "html": _write_report,
 }
 DEFAULT_FORMATS = ("csv", "json", "geojson", "png")
 

@@ -17,6 +17,7 @@ from tourplan.geography import GeoFrame
 from tourplan.io import write_plan
 from tourplan.io.report import SLIDER_STEPS, report_html, vehicle_positions
 from tourplan.planner import plan
+from tourplan.tours import Tour, make_plan
 
 CHROMIUM = Path("/usr/bin/chromium")
 # Without the background-networking flags Chromium dials out at start, which a closed network
@@ -66,12 +67,30 @@ def test_report_is_one_self_contained_page(geo_plan, tmp_path):
     lonlat = geo_plan.mission.frame.to_lonlat(geo_plan.mission.positions)
     assert f"lat {lonlat[0, 1]:.7f}" in page and f"lon {lonlat[0, 0]:.7f}" in page
     assert "off Brest" in page
+    assert "<td>routing.solver</td>" in page and "<td>lower_bound_s</td>" in page  # solver
+    assert "<td>in visiting order</td>" not in page and "<th>in visiting order</th>" in page
 
 
 def test_report_escapes_what_the_input_names(geo_plan):
     """A mission or vehicle name with markup is shown as text, not run as HTML."""
     mission = geo_plan.mission.replace(name="<script>alert(1)</script>")
     assert "<script>alert(1)" not in report_html(plan(mission, time_limit=1.0, iterations=5))
+
+
+def test_report_marks_a_plan_that_does_not_verify():
+    """A user's (or an unverified baseline's) paths that leave a target short: the page says
+    so above the map and draws that target apart; a vehicle with no path waits at its
+    start."""
+    mission = Mission((Target("near", 5.0, 0.0, k=2.0, info=1.0),
+                       Target("far", 500.0, 0.0, k=2.0, info=1.0)),
+                      (Vehicle("v", 0.0, 0.0, speed=1.0, bandwidth=1.0),
+                       Vehicle("idle", 0.0, 5.0, speed=1.0, bandwidth=1.0)))
+    short = make_plan(mission, [Tour("v", [[0.0, 0.0], [10.0, 0.0]], ("near",))])
+    assert not short.ok
+    page = report_html(short)
+    assert "This plan does NOT verify: 1 target(s) short" in page
+    assert '"targets NOT satisfied"' in page  # the short target's own trace
+    assert np.allclose(vehicle_positions(short, np.array([0.0, 5.0]))["idle"], [[0, 5], [0, 5]])
 
 
 def test_cli_report_flag(tmp_path):

@@ -9,7 +9,6 @@ a report is written.
 
 from __future__ import annotations
 
-import json
 import math
 from html import escape
 
@@ -27,6 +26,10 @@ SLIDER_STEPS = 101
 _TARGET_COLOUR, _SHORT_COLOUR, _DISK_COLOUR = "#222222", "#d62728", "rgba(31, 119, 180, 0.12)"
 # Targets are labelled with their ids on the map up to this many (beyond, hover tells).
 _LABELLED_TARGETS = 40
+# Values of a list shown in the solver table (plan.json has them all).
+_LISTED = 12
+# A solver record longer than this is folded (click to open).
+_UNFOLDED_ROWS = 60
 # A vehicle's share of a target's information is named in the hover from 0.1 % up.
 _SHARE_SHOWN = 1e-3
 
@@ -38,12 +41,20 @@ p.alarm { color: #b00; font-weight: bold; }
 table { border-collapse: collapse; margin: 0.5em 0 1.5em; }
 th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; vertical-align: top; }
 td.number { text-align: right; font-variant-numeric: tabular-nums; }
-th { background: #f2f2f2; }
+th { background: #f2f2f2; white-space: nowrap; }
 """
 
 
 def _number(value: float, digits: int = 6) -> str:
-    return f"{value:.{digits}g}" if math.isfinite(value) else "n/a"
+    return "n/a" if math.isnan(value) else f"{value:.{digits}g}"
+
+
+def _percent(fraction: float) -> str:
+    """+0.005 %, +12 %, +3,690 %: significant digits without an exponent."""
+    percent = 100.0 * fraction
+    if not math.isfinite(percent):
+        return _number(percent)
+    return f"{percent:+.3g} %" if abs(percent) < 1000 else f"{percent:+,.0f} %"
 
 
 def _vehicle_paths(plan: Plan) -> dict[str, np.ndarray]:
@@ -90,6 +101,16 @@ def _contributions(plan: Plan, paths: dict[str, np.ndarray]) -> np.ndarray:
                      for v in mission.vehicles]).reshape(len(mission.vehicles), -1)
 
 
+def _shares(vehicle_ids: list[str], nats: np.ndarray) -> str:
+    """Who collected a target's information: the largest shares, in percent."""
+    if np.isinf(nats).any():  # a path through the target itself (low-snr's 1/r^4)
+        return ", ".join(escape(vehicle_ids[i]) for i in np.flatnonzero(np.isinf(nats))) + (
+            " (unbounded: the path runs through the target)")
+    total = nats.sum()
+    return ", ".join(f"{escape(vehicle_ids[i])} {100 * nats[i] / total:.3g} %"
+                     for i in np.argsort(-nats)[:3] if nats[i] >= _SHARE_SHOWN * total > 0)
+
+
 def _target_hovers(plan: Plan, paths: dict[str, np.ndarray]) -> list[str]:
     mission, result = plan.mission, plan.verification
     vehicle_ids = [v.id for v in mission.vehicles]
@@ -106,14 +127,12 @@ def _target_hovers(plan: Plan, paths: dict[str, np.ndarray]) -> list[str]:
         required, collected = float(result.required[j]), float(result.collected[j])
         margin = collected / required - 1.0
         verdict = "satisfied" if result.satisfied[j] else "<b>NOT satisfied</b>"
-        total = shares[:, j].sum()
-        by = ", ".join(f"{escape(vehicle_ids[i])} {100 * shares[i, j] / total:.3g} %"
-                       for i in np.argsort(-shares[:, j])[:3]
-                       if shares[i, j] >= _SHARE_SHOWN * total > 0)
+        by = _shares(vehicle_ids, shares[:, j])
         lines = [f"<b>target {escape(target.id)}</b>", where[j],
                  f"required {_number(required)} nats",
                  f"collected {_number(collected)} nats ({verdict})",
-                 f"margin {100 * margin:+.3g} %",
+                 f"collected / required {_number(collected / required)} "
+                 f"(margin {_percent(margin)})",
                  "served by " + ("; ".join(visits[target.id]) if target.id in visits
                                  else "no visit (collected in passing)"),
                  f"collected by {by}" if by else "collected by no vehicle",
@@ -203,10 +222,10 @@ def _figure(plan: Plan):
         xaxis=dict(title="x, metres east", zeroline=False),
         yaxis=dict(title="y, metres north", scaleanchor="x", scaleratio=1, zeroline=False),
         dragmode="pan", hovermode="closest", plot_bgcolor="white",
-        legend=dict(orientation="h", yanchor="bottom", y=1.02, x=0),
-        margin=dict(l=60, r=20, t=40, b=20),
-        sliders=[dict(active=0, currentvalue=dict(prefix="t = ", suffix=" s"),
-                      pad=dict(t=40), len=0.9, x=0.1,
+        legend=dict(yanchor="top", y=1.0),
+        margin=dict(l=60, r=20, t=30, b=20),
+        sliders=[dict(active=0, currentvalue=dict(prefix="t = ", suffix=" s", xanchor="right"),
+                      pad=dict(t=40), len=0.88, x=0.12,
                       steps=[dict(label=f"{t:.0f}", method="animate",
                                   args=[[str(step)], still])
                              for step, t in enumerate(times)])],
@@ -235,18 +254,34 @@ def _table(header: tuple[str, ...], rows: list[tuple[object, ...]]) -> str:
     return f"<table><tr>{head}</tr>{body}</table>"
 
 
-def _flatten(record: dict, prefix: str = "") -> list[tuple[str, object]]:
-    """A nested record as (dotted key, value) rows; lists as compact JSON."""
+def _flatten(record: dict | list, prefix: str = "") -> list[tuple[str, object]]:
+    """A nested record as (dotted key, value) rows: records in lists by index
+    (starts[0].label), lists of plain values on one row, cut short when long."""
+    items = record.items() if isinstance(record, dict) else (
+        (f"[{i}]", value) for i, value in enumerate(record))
     rows: list[tuple[str, object]] = []
-    for key, value in record.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, dict):
-            rows += _flatten(value, f"{name}.")
+    for key, value in items:
+        name = f"{prefix}{key}" if key.startswith("[") or not prefix else f"{prefix}.{key}"
+        if isinstance(value, dict) or (isinstance(value, list | tuple)
+                                       and any(isinstance(v, dict) for v in value)):
+            rows += _flatten(value if isinstance(value, dict) else list(value), name)
         elif isinstance(value, list | tuple):
-            rows.append((name, json.dumps(value, default=str)))
+            shown = ", ".join(_number(v) if isinstance(v, float) else str(v)
+                              for v in value[:_LISTED])
+            rows.append((name, shown + (f", ... ({len(value)} in all)"
+                                        if len(value) > _LISTED else "")))
         else:
             rows.append((name, "" if value is None else value))
     return rows
+
+
+def _solver_table(record: dict) -> str:
+    """The solver's record (plan.json's solver and bound, flattened); a long one folded."""
+    rows = _flatten(record)
+    table = _table(("setting or statistic", "value"), rows)
+    if len(rows) <= _UNFOLDED_ROWS:
+        return table
+    return f"<details><summary>the solver's record, {len(rows)} rows</summary>{table}</details>"
 
 
 def _summary(plan: Plan) -> str:
@@ -298,5 +333,5 @@ def report_html(plan: Plan) -> str:
             "<p>Drag to pan, scroll to zoom, double-click to reset; hover a target for what it "
             "needs and got; move the slider (or press play) to fly the vehicles.</p>"
             f"{figure}<h2>Vehicles</h2>{vehicles}"
-            f"<h2>Solver</h2>{_table(('setting or statistic', 'value'), _flatten(record))}"
+            f"<h2>Solver</h2>{_solver_table(record)}"
             "</body></html>\n")

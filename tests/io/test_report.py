@@ -71,10 +71,16 @@ def test_report_is_one_self_contained_page(geo_plan, tmp_path):
     assert "<td>in visiting order</td>" not in page and "<th>in visiting order</th>" in page
 
 
-def test_report_escapes_what_the_input_names(geo_plan):
-    """A mission or vehicle name with markup is shown as text, not run as HTML."""
-    mission = geo_plan.mission.replace(name="<script>alert(1)</script>")
-    assert "<script>alert(1)" not in report_html(plan(mission, time_limit=1.0, iterations=5))
+def test_report_escapes_what_the_input_names():
+    """Names with markup (mission, vehicle, target) are shown as text, never run or drawn as
+    HTML, in the page or in plotly's labels."""
+    mission = Mission((Target("<b>t</b>", 5.0, 1.0, k=2.0, info=1.0),),
+                      (Vehicle("</script><i>v", 0.0, 0.0, speed=1.0, bandwidth=1.0),),
+                      name="<script>alert(1)</script>")
+    page = report_html(make_plan(mission, [Tour("</script><i>v", [[0, 0], [10, 0]])]))
+    assert "alert(1)</script>" not in page and "<i>v" not in page and "<b>t</b>" not in page
+    assert "path of &lt;" in page  # the legend's name, escaped for plotly's pseudo-HTML
+    assert "target &lt;b&gt;t&lt;" in page  # its hover
 
 
 def test_report_marks_a_plan_that_does_not_verify():

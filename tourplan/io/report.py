@@ -157,6 +157,48 @@ def _disk_outline(plan: Plan) -> tuple[list[float | None], list[float | None]]:
     return xs, ys
 
 
+def _add_moving_vehicles(figure, plan: Plan, paths: dict[str, np.ndarray],
+                         colours: dict[str, str]) -> None:
+    """The vehicles' markers, one frame per slider step (each frame moves only them), the
+    slider and the play/pause buttons."""
+    import plotly.graph_objects as go
+
+    times = np.linspace(0.0, plan.mission_time, SLIDER_STEPS)
+    where = vehicle_positions(plan, times)
+    ids = list(paths)
+
+    def markers(step: int) -> go.Scatter:
+        points = np.array([where[vid][step] for vid in ids])
+        return go.Scatter(
+            x=points[:, 0], y=points[:, 1], mode="markers+text",
+            text=[escape(vid) for vid in ids], textposition="top center",
+            name="vehicles at the slider's time",
+            marker=dict(color=[colours[vid] for vid in ids], size=13, symbol="diamond",
+                        line=dict(color="black", width=1)),
+            hovertext=[f"<b>{escape(vid)}</b> at t {times[step]:.1f} s<br>{place}"
+                       for vid, place in zip(ids, _where(plan, points), strict=True)],
+            hoverinfo="text")
+
+    figure.add_trace(markers(0))
+    moving = len(figure.data) - 1
+    figure.frames = [go.Frame(name=str(step), data=[markers(step)], traces=[moving])
+                     for step in range(SLIDER_STEPS)]
+    still = dict(mode="immediate", frame=dict(duration=0, redraw=False),
+                 transition=dict(duration=0))
+    play = dict(frame=dict(duration=60, redraw=False), transition=dict(duration=0),
+                fromcurrent=True)
+    figure.update_layout(
+        sliders=[dict(active=0, currentvalue=dict(prefix="t = ", suffix=" s", xanchor="right"),
+                      pad=dict(t=40), len=0.88, x=0.12,
+                      steps=[dict(label=f"{t:.0f}", method="animate", args=[[str(step)], still])
+                             for step, t in enumerate(times)])],
+        updatemenus=[dict(type="buttons", direction="left", x=0.0, y=0.0, xanchor="left",
+                          yanchor="top", pad=dict(t=50),
+                          buttons=[dict(label="play", method="animate", args=[None, play]),
+                                   dict(label="pause", method="animate",
+                                        args=[[None], still])])])
+
+
 def _figure(plan: Plan):
     import plotly.graph_objects as go
     from plotly.colors import qualitative
@@ -179,7 +221,7 @@ def _figure(plan: Plan):
         ends = np.zeros(len(points))
         ends[[0, -1]] = 10  # the start (square) and the end (cross) marked, as in plan.png
         figure.add_scatter(x=points[:, 0], y=points[:, 1], mode="lines+markers",
-                           line=dict(color=colours[vid], width=2), name=f"path of {vid}",
+                           line=dict(color=colours[vid], width=2), name=f"path of {escape(vid)}",
                            marker=dict(size=ends, symbol=["square"] + ["x"] * (len(points) - 1),
                                        color=colours[vid], line=dict(color="white", width=1)),
                            hovertext=hover, hoverinfo="text")
@@ -191,54 +233,20 @@ def _figure(plan: Plan):
         if chosen.any():
             figure.add_scatter(x=positions[chosen, 0], y=positions[chosen, 1],
                                mode="markers+text" if labelled else "markers",
-                               text=[t.id for t, c in zip(mission.targets, chosen, strict=True)
-                                     if c],
+                               text=[escape(t.id) for t, c in zip(mission.targets, chosen,
+                                                                  strict=True) if c],
                                textposition="bottom right", textfont=dict(color="#555", size=10),
                                marker=dict(color=colour, size=8, symbol="circle",
                                            line=dict(color="white", width=1)),
                                name=label, hovertext=list(hovers[chosen]), hoverinfo="text")
-    times = np.linspace(0.0, result.mission_time, SLIDER_STEPS)
-    where = vehicle_positions(plan, times)
-    ids = list(paths)
-
-    def markers(step: int) -> go.Scatter:
-        points = np.array([where[vid][step] for vid in ids])
-        places = _where(plan, points)
-        return go.Scatter(
-            x=points[:, 0], y=points[:, 1], mode="markers+text", text=ids,
-            textposition="top center", name="vehicles at the slider's time",
-            marker=dict(color=[colours[vid] for vid in ids], size=13, symbol="diamond",
-                        line=dict(color="black", width=1)),
-            hovertext=[f"<b>{escape(vid)}</b> at t {times[step]:.1f} s<br>{place}"
-                       for vid, place in zip(ids, places, strict=True)], hoverinfo="text")
-
-    figure.add_trace(markers(0))
-    moving = len(figure.data) - 1
-    figure.frames = [go.Frame(name=str(step), data=[markers(step)], traces=[moving])
-                     for step in range(SLIDER_STEPS)]
-    still = dict(mode="immediate", frame=dict(duration=0, redraw=False),
-                 transition=dict(duration=0))
+    _add_moving_vehicles(figure, plan, paths, colours)
+    axes = dict(zeroline=False, showgrid=True, gridcolor="#e5e5e5", linecolor="#999",
+                mirror=True)
     figure.update_layout(
-        xaxis=dict(title="x, metres east", zeroline=False),
-        yaxis=dict(title="y, metres north", scaleanchor="x", scaleratio=1, zeroline=False),
+        xaxis=dict(title="x, metres east", **axes),
+        yaxis=dict(title="y, metres north", scaleanchor="x", scaleratio=1, **axes),
         dragmode="pan", hovermode="closest", plot_bgcolor="white",
-        legend=dict(yanchor="top", y=1.0),
-        margin=dict(l=60, r=20, t=30, b=20),
-        sliders=[dict(active=0, currentvalue=dict(prefix="t = ", suffix=" s", xanchor="right"),
-                      pad=dict(t=40), len=0.88, x=0.12,
-                      steps=[dict(label=f"{t:.0f}", method="animate",
-                                  args=[[str(step)], still])
-                             for step, t in enumerate(times)])],
-        updatemenus=[dict(type="buttons", direction="left", x=0.0, y=0.0, xanchor="left",
-                          yanchor="top", pad=dict(t=50),
-                          buttons=[dict(label="play", method="animate",
-                                        args=[None, dict(frame=dict(duration=60, redraw=False),
-                                                         transition=dict(duration=0),
-                                                         fromcurrent=True)]),
-                                   dict(label="pause", method="animate",
-                                        args=[[None], still])])])
-    for axis in (figure.layout.xaxis, figure.layout.yaxis):
-        axis.update(showgrid=True, gridcolor="#e5e5e5", linecolor="#999", mirror=True)
+        legend=dict(yanchor="top", y=1.0), margin=dict(l=60, r=20, t=30, b=20))
     return figure
 
 

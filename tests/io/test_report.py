@@ -64,6 +64,7 @@ def test_report_is_one_self_contained_page(geo_plan, tmp_path):
     page = (tmp_path / "out" / "plan.html").read_text(encoding="utf-8")
     assert not re.search(r"<script[^>]+src=|<link[^>]+href=", page)
     assert "Plotly.newPlot" in page and len(page) > 1_000_000  # the bundled plotly.js
+    assert "Plotly.animate(" not in page  # no auto-play: the vehicles wait at their starts
     lonlat = geo_plan.mission.frame.to_lonlat(geo_plan.mission.positions)
     assert f"lat {lonlat[0, 1]:.7f}" in page and f"lon {lonlat[0, 0]:.7f}" in page
     assert "off Brest" in page
@@ -168,6 +169,10 @@ def test_slider_moves_the_vehicles_along_their_paths(report_page, geo_plan):
     page = report_page[0]
     before = _vehicle_trace(page)
     assert before["index"] >= 0
+    assert page.evaluate("() => document.getElementById('map')._fullLayout.sliders[0].active") == 0
+    starts = {v.id: v.start for v in geo_plan.mission.vehicles}  # no play until asked
+    for vid, x, y in zip(before["ids"], before["x"], before["y"], strict=True):
+        assert np.allclose([x, y], starts[vid])
     rail = page.locator(".slider-rail-rect").bounding_box()
     page.mouse.click(rail["x"] + 0.6 * rail["width"], rail["y"] + rail["height"] / 2)
     page.wait_for_function("""(x0) => {

@@ -157,20 +157,18 @@ def _disk_outline(plan: Plan) -> tuple[list[float | None], list[float | None]]:
     return xs, ys
 
 
-def _add_moving_vehicles(figure, plan: Plan, paths: dict[str, np.ndarray],
-                         colours: dict[str, str]) -> None:
-    """The vehicles' markers, one frame per slider step (each frame moves only them), the
-    slider and the play/pause buttons."""
-    import plotly.graph_objects as go
-
+def _moving_vehicles(plan: Plan, paths: dict[str, np.ndarray],
+                     colours: dict[str, str]) -> tuple[list[dict], list[dict], dict]:
+    """The vehicles' markers at each slider step: (their trace at t = 0, one frame per step
+    that moves only that trace, the slider and play/pause buttons as layout)."""
     times = np.linspace(0.0, plan.mission_time, SLIDER_STEPS)
     where = vehicle_positions(plan, times)
     ids = list(paths)
 
-    def markers(step: int) -> go.Scatter:
+    def markers(step: int) -> dict:
         points = np.array([where[vid][step] for vid in ids])
-        return go.Scatter(
-            x=points[:, 0], y=points[:, 1], mode="markers+text",
+        return dict(
+            type="scatter", x=points[:, 0], y=points[:, 1], mode="markers+text",
             text=[escape(vid) for vid in ids], textposition="top center",
             name="vehicles at the slider's time",
             marker=dict(color=[colours[vid] for vid in ids], size=13, symbol="diamond",
@@ -179,15 +177,12 @@ def _add_moving_vehicles(figure, plan: Plan, paths: dict[str, np.ndarray],
                        for vid, place in zip(ids, _where(plan, points), strict=True)],
             hoverinfo="text")
 
-    figure.add_trace(markers(0))
-    moving = len(figure.data) - 1
-    figure.frames = [go.Frame(name=str(step), data=[markers(step)], traces=[moving])
-                     for step in range(SLIDER_STEPS)]
+    frames = [dict(name=str(step), data=[markers(step)]) for step in range(SLIDER_STEPS)]
     still = dict(mode="immediate", frame=dict(duration=0, redraw=False),
                  transition=dict(duration=0))
     play = dict(frame=dict(duration=60, redraw=False), transition=dict(duration=0),
                 fromcurrent=True)
-    figure.update_layout(
+    layout = dict(
         sliders=[dict(active=0, currentvalue=dict(prefix="t = ", suffix=" s", xanchor="right"),
                       pad=dict(t=40), len=0.88, x=0.12,
                       steps=[dict(label=f"{t:.0f}", method="animate", args=[[str(step)], still])
@@ -197,10 +192,12 @@ def _add_moving_vehicles(figure, plan: Plan, paths: dict[str, np.ndarray],
                           buttons=[dict(label="play", method="animate", args=[None, play]),
                                    dict(label="pause", method="animate",
                                         args=[[None], still])])])
+    return [markers(0)], frames, layout
 
 
-def _figure(plan: Plan):
-    import plotly.graph_objects as go
+def _figure(plan: Plan) -> dict:
+    """The plotly figure as its documented dict (data, layout, frames): built without
+    plotly's per-value validation, which took seconds for a few hundred targets."""
     from plotly.colors import qualitative
 
     mission, result = plan.mission, plan.verification
@@ -208,46 +205,49 @@ def _figure(plan: Plan):
     clocks = _clocks(plan, paths)
     colours = {v.id: qualitative.D3[i % len(qualitative.D3)]
                for i, v in enumerate(mission.vehicles)}
-    figure = go.Figure()
+    data: list[dict] = []
     disk_x, disk_y = _disk_outline(plan)
     if disk_x:
-        figure.add_scatter(x=disk_x, y=disk_y, mode="lines", fill="toself",
-                           fillcolor=_DISK_COLOUR, line=dict(color="rgba(31, 119, 180, 0.5)",
-                                                             width=0.7),
-                           hoverinfo="skip", name="visibility disks")
+        data.append(dict(type="scatter", x=disk_x, y=disk_y, mode="lines", fill="toself",
+                         fillcolor=_DISK_COLOUR,
+                         line=dict(color="rgba(31, 119, 180, 0.5)", width=0.7),
+                         hoverinfo="skip", name="visibility disks"))
     for vid, points in paths.items():
         hover = [f"<b>{escape(vid)}</b> at t {t:.1f} s<br>{place}"
                  for t, place in zip(clocks[vid], _where(plan, points), strict=True)]
         ends = np.zeros(len(points))
         ends[[0, -1]] = 10  # the start (square) and the end (cross) marked, as in plan.png
-        figure.add_scatter(x=points[:, 0], y=points[:, 1], mode="lines+markers",
-                           line=dict(color=colours[vid], width=2), name=f"path of {escape(vid)}",
-                           marker=dict(size=ends, symbol=["square"] + ["x"] * (len(points) - 1),
-                                       color=colours[vid], line=dict(color="white", width=1)),
-                           hovertext=hover, hoverinfo="text")
+        data.append(dict(type="scatter", x=points[:, 0], y=points[:, 1], mode="lines+markers",
+                         line=dict(color=colours[vid], width=2), name=f"path of {escape(vid)}",
+                         marker=dict(size=ends, symbol=["square"] + ["x"] * (len(points) - 1),
+                                     color=colours[vid], line=dict(color="white", width=1)),
+                         hovertext=hover, hoverinfo="text"))
     hovers = np.array(_target_hovers(plan, paths), dtype=object)
     positions = mission.positions
     labelled = len(mission.targets) <= _LABELLED_TARGETS
     for label, chosen, colour in (("targets", result.satisfied, _TARGET_COLOUR),
                                   ("targets NOT satisfied", ~result.satisfied, _SHORT_COLOUR)):
         if chosen.any():
-            figure.add_scatter(x=positions[chosen, 0], y=positions[chosen, 1],
-                               mode="markers+text" if labelled else "markers",
-                               text=[escape(t.id) for t, c in zip(mission.targets, chosen,
-                                                                  strict=True) if c],
-                               textposition="bottom right", textfont=dict(color="#555", size=10),
-                               marker=dict(color=colour, size=8, symbol="circle",
-                                           line=dict(color="white", width=1)),
-                               name=label, hovertext=list(hovers[chosen]), hoverinfo="text")
-    _add_moving_vehicles(figure, plan, paths, colours)
+            data.append(dict(type="scatter", x=positions[chosen, 0], y=positions[chosen, 1],
+                             mode="markers+text" if labelled else "markers",
+                             text=[escape(t.id) for t, c in zip(mission.targets, chosen,
+                                                                strict=True) if c],
+                             textposition="bottom right", textfont=dict(color="#555", size=10),
+                             marker=dict(color=colour, size=8, symbol="circle",
+                                         line=dict(color="white", width=1)),
+                             name=label, hovertext=list(hovers[chosen]), hoverinfo="text"))
+    vehicles, frames, controls = _moving_vehicles(plan, paths, colours)
+    for frame in frames:  # each frame replaces only the vehicles' trace
+        frame["traces"] = [len(data)]
     axes = dict(zeroline=False, showgrid=True, gridcolor="#e5e5e5", linecolor="#999",
                 mirror=True)
-    figure.update_layout(
-        xaxis=dict(title="x, metres east", **axes),
-        yaxis=dict(title="y, metres north", scaleanchor="x", scaleratio=1, **axes),
-        dragmode="pan", hovermode="closest", plot_bgcolor="white",
-        legend=dict(yanchor="top", y=1.0), margin=dict(l=60, r=20, t=30, b=20))
-    return figure
+    layout = dict(xaxis=dict(title=dict(text="x, metres east"), **axes),
+                  yaxis=dict(title=dict(text="y, metres north"), scaleanchor="x",
+                             scaleratio=1, **axes),
+                  dragmode="pan", hovermode="closest", plot_bgcolor="white",
+                  legend=dict(yanchor="top", y=1.0), margin=dict(l=60, r=20, t=30, b=20),
+                  **controls)
+    return dict(data=data + vehicles, layout=layout, frames=frames)
 
 
 def _table(header: tuple[str, ...], rows: list[tuple[object, ...]]) -> str:
@@ -331,9 +331,12 @@ def report_html(plan: Plan) -> str:
     solver = {} if plan.solver is None else plan.solver.to_dict()
     record = {"lower_bound_s": plan.lower_bound, "gap_bound": plan.gap_bound,
               **({} if plan.bound is None else {"bound": plan.bound.to_dict()}), **solver}
-    figure = _figure(plan).to_html(
-        full_html=False, include_plotlyjs=True, div_id="map", default_height="78vh",
-        config=dict(scrollZoom=True, displaylogo=False, responsive=True))
+    import plotly.io
+
+    figure = plotly.io.to_html(
+        _figure(plan), validate=False, full_html=False, include_plotlyjs=True, div_id="map",
+        auto_play=False,  # the vehicles wait at their starts until asked to fly
+        default_height="78vh", config=dict(scrollZoom=True, displaylogo=False, responsive=True))
     title = escape(f"tourplan report: {plan.mission.name}")
     return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
             f"<title>{title}</title><style>{_STYLE}</style></head><body>"

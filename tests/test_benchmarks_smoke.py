@@ -113,3 +113,17 @@ def test_results_markdown_keeps_other_tools_sections(tmp_path):
     write_markdown({"suites": {}}, path)
     text = path.read_text()
     assert block in text and "old text" not in text and text.startswith("# tourplan")
+
+
+def test_first_run_suite_smoke():
+    """One cold run (a new, empty numba cache: everything compiles) and one warm run on the
+    cache it filled, each its own process: both plans verified, compile time reported."""
+    from benchmarks.first_run import run_first_run
+
+    rows, settings = run_first_run(["uniform:6:1"], time_limit=0.2, pairs=1,
+                                   report=lambda _: None)
+    row = rows[0]
+    assert "error" not in row, row
+    assert row["all_verified"] and len(row["cold_tf"]) == len(row["warm_tf"]) == 1
+    assert row["cold_kernels_s"][0] > 0 and row["warm_kernels_s"][0] > 0
+    assert "NUMBA_CACHE_DIR" in settings["runs"]

@@ -139,3 +139,16 @@ def test_the_planner_polishes_its_best_plan():
     assert polished.ok and polished.mission_time <= 0.99 * routed.mission_time
     assert polished.solver.stage == "polish" and polished.solver.polish["accepted"]
     assert routed.solver.stage == "refine-and-repair" and routed.solver.polish is None
+
+
+def test_a_clock_that_runs_out_stops_the_program_being_built():
+    """Building the yields takes seconds on dense missions: a clock already spent stops the
+    build (before any IPOPT solve), and the plan comes back unchanged."""
+    mission = _pair(Sensor.LOW_SNR)
+    before = plan(mission, iterations=20, polish=False)
+    spent = Stop(seconds=1e-9)
+    while spent.remaining_seconds() > 0:  # a clock that has run out, whatever the machine
+        pass
+    result = polish(mission, before, stop=spent)
+    assert result.status == "out of time while building the program"
+    assert result.plan is before and not result.accepted and result.solves == 0

@@ -149,7 +149,9 @@ def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
     corrected requirements. Returns the best plan (the input when none verified faster), the
     last IPOPT status, and the iterations and solves spent."""
     try:
-        program = _Program(mission, plan, layouts, margin=margin)
+        program = _Program(mission, plan, layouts, margin=margin, stop=stop)
+    except _OutOfTime:
+        return plan, "out of time while building the program", 0, 0
     except RuntimeError as error:
         return plan, f"error: {error}", 0, 0
     best, status, iterations, solves = plan, "not solved", 0, 0
@@ -303,11 +305,17 @@ def _assign(vertices: np.ndarray, targets: np.ndarray) -> list[np.ndarray]:
     return [vertices[v].copy() for v in chosen]
 
 
+class _OutOfTime(Exception):
+    """The run's clock ran out before the program was built."""
+
+
 class _Program:
     """The nonlinear program of one plan: variables, yields, IPOPT."""
 
     def __init__(self, mission: Mission, plan: Plan, layouts: list[_Layout], *,
-                 margin: float) -> None:
+                 margin: float, stop: Stop | None = None) -> None:
+        """Raises _OutOfTime when `stop`'s clock runs out while the yields are built (on
+        dense missions that takes seconds: the time limit bounds it too)."""
         self.mission, self.layouts = mission, layouts
         targets, k, required = mission.positions, mission.visibility, mission.required
         n = len(targets)
@@ -361,6 +369,8 @@ class _Program:
                 dx, dy = b[0] - a[0], b[1] - a[1]
                 leg_length = ca.sqrt(dx * dx + dy * dy + (_LEG_SMOOTHING * self.length) ** 2)
                 length = length + leg_length
+                if stop is not None and stop.clocked and stop.remaining_seconds() <= 0:
+                    raise _OutOfTime
                 near = self._pairs(warm[leg][1], warm[leg + 1][0], reach, vehicle.gain, n)
                 if len(near):
                     gathered = straight_information(mission.sensor, a[0], a[1], dx, dy,

@@ -64,3 +64,31 @@ def test_free_turn_loiters_use_the_given_radius(radius):
     mission = _mixed_fleet()
     state = initial_state(mission, pass_radii(mission), radius)
     assert np.allclose(state.loiter_radius, 1.5 if radius is None else radius)
+
+
+def test_the_loiter_rate_is_the_lap_average_through_the_target():
+    """loiter_rate (tabulated, with asymptotes outside the table) against the lap average
+    computed by mpmath, from circles far tighter than k to far wider, arrays and scalars."""
+    import math
+
+    import mpmath
+
+    from tourplan.planner.loiters import loiter_rate
+
+    def lap_average(u: float) -> float:
+        u = mpmath.mpf(u)
+        breaks = [b for b in (0.1 / u, 1 / u, 10 / u) if b < mpmath.pi]
+        integral = mpmath.quad(lambda t: mpmath.log1p((2 * u * mpmath.sin(t / 2)) ** -4),
+                               [0, *breaks, mpmath.pi])
+        return float(integral / mpmath.pi)
+
+    k = 2.0
+    radii = k * np.logspace(-5, 5, 41)
+    rates = loiter_rate(Sensor.SHANNON, np.full(len(radii), k), radii)
+    expected = np.array([lap_average(r / k) for r in radii])
+    np.testing.assert_allclose(rates, expected, rtol=3e-4)
+    # Wide circles: one pass straight through per lap; tight ones: always within r << k.
+    assert float(loiter_rate(Sensor.SHANNON, 1.0, 1e4)) == pytest.approx(math.sqrt(2) / 1e4,
+                                                                        rel=1e-6)
+    assert float(loiter_rate(Sensor.SHANNON, 1.0, 1e-4)) == pytest.approx(-4 * math.log(1e-4),
+                                                                         rel=1e-6)

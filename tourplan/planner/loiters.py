@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.integrate import quad
 
 from ..errors import InfeasibleError
 from ..geometry.polyline import segment_lengths
@@ -59,25 +58,47 @@ def loiter_circle(vehicle: Vehicle, k: float, loiter_radius: float | None) -> fl
     return loiter_radius if loiter_radius is not None else DEFAULT_LOITER_FRACTION * k
 
 
-@lru_cache(maxsize=4096)
-def loiter_rate(sensor: Sensor, k: float, radius: float) -> float:
+# The circle through a target is scale-free: its lap-averaged shannon rate depends on
+# u = radius / k alone. It is tabulated once over these decades of u (40 points each) and
+# read off by interpolation in log-log (smooth there: relative error below 2e-4); beyond,
+# the asymptotes, within 1e-6 of it there: sqrt(2) / u for wide circles (one pass per lap,
+# 2 pi sqrt(2) k nats, over 2 pi r metres), -4 ln u for tight ones (always within r << k).
+_TABLE_DECADES = (-3.0, 3.0)
+
+
+@lru_cache(maxsize=1)
+def _through_table() -> tuple[np.ndarray, np.ndarray]:
+    """log10 u and log10 of the lap-averaged rate: (1/pi) of the half lap's integral of
+    ln(1 + (2 u sin(t/2))^-4) dt, taken in s = ln t (t dt = ds: smooth in s, and the peak
+    of width ~1/u at the target spread over many nodes), by the trapezoid rule."""
+    log_u = np.linspace(*_TABLE_DECADES, 241)
+    s = np.linspace(math.log(math.pi) - 40.0, math.log(math.pi), 3001)
+    angle = np.exp(s)
+    ranges = 2.0 * 10.0 ** log_u[:, None] * np.sin(angle / 2.0)[None, :]
+    integrand = angle * np.log1p(ranges ** -4.0)
+    return log_u, np.log10(np.trapezoid(integrand, s, axis=1) / math.pi)
+
+
+def loiter_rate(sensor: Sensor | str, k: np.ndarray | float,
+                radius: np.ndarray | float) -> np.ndarray:
     """Information per metre of path (at unit gain w/V) on a circle of `radius` through the
-    target, averaged over a lap: at angle t from the target the range is 2 r sin(t/2).
+    target, averaged over a lap (at angle t from the target the range is 2 r sin(t/2)).
     Under low-snr a pass through the target already collects without bound (no loiter is
-    ever needed); the centred circle's rate stands in there, a lower bound."""
+    ever needed there); the centred circle's rate stands in, a lower bound."""
     if Sensor(sensor) is Sensor.LOW_SNR:
-        return float(rate(sensor, k, radius))
-
-    def at(angle: float) -> float:
-        return float(rate(sensor, k, max(2.0 * radius * math.sin(angle / 2.0), 1e-300)))
-
-    lap, _ = quad(at, 0.0, math.pi, limit=200)  # symmetric: half a lap, log-singular at 0
-    return lap / math.pi
+        return rate(sensor, k, radius)
+    log_u = np.log10(np.asarray(radius, dtype=float) / np.asarray(k, dtype=float))
+    grid, log_rate = _through_table()
+    inside = 10.0 ** np.interp(log_u, grid, log_rate)
+    u = 10.0 ** log_u
+    return np.where(log_u > grid[-1], math.sqrt(2.0) / u,
+                    np.where(log_u < grid[0], -4.0 * np.log(u), inside))
 
 
 def _loiter_seconds(mission: Mission, vehicle: Vehicle, j: int, radius: float) -> float:
     target = mission.targets[j]
-    return target.info / (vehicle.bandwidth * loiter_rate(mission.sensor, target.k, radius))
+    return target.info / (vehicle.bandwidth * float(loiter_rate(mission.sensor, target.k,
+                                                                  radius)))
 
 
 def initial_state(mission: Mission, pass_radii: np.ndarray,
@@ -138,7 +159,7 @@ def start_loiter(mission: Mission, state: DiskState, j: int) -> None:
     starts and ends there."""
     target = mission.targets[j]
     radius = float(state.loiter_radius[j])
-    per_metre = state.loiter_gain[j] * loiter_rate(mission.sensor, target.k, radius)
+    per_metre = state.loiter_gain[j] * float(loiter_rate(mission.sensor, target.k, radius))
     state.radii[j] = 0.0
     state.loiter_sweep[j] = max(state.loiter_sweep[j], target.info / per_metre / radius)
     check_loiter(mission, state, j)

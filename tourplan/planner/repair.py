@@ -27,8 +27,8 @@ def repair(mission: Mission, state: DiskState, result: Verification,
         target = mission.targets[j]
         if state.loiter_sweep[j] > 0:
             missing = target.info - result.collected[j]
-            per_metre = state.loiter_gain[j] * loiter_rate(mission.sensor, target.k,
-                                                           float(state.loiter_radius[j]))
+            per_metre = state.loiter_gain[j] * float(loiter_rate(
+                mission.sensor, target.k, state.loiter_radius[j]))
             state.loiter_sweep[j] += 1.1 * missing / per_metre / state.loiter_radius[j] + 1e-3
             check_loiter(mission, state, j)
             continue

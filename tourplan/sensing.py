@@ -29,6 +29,7 @@ from .mission import Sensor
 __all__ = [
     "rate",
     "segment_integrals",
+    "paired_segment_integrals",
     "polyline_low_snr",
     "pass_capacity",
     "pass_radius",
@@ -187,6 +188,26 @@ def polyline_low_snr(points: np.ndarray, targets: np.ndarray, k: np.ndarray) -> 
     return out
 
 
+@njit(cache=True, error_model="numpy", parallel=True)
+def _low_snr_pairs(starts: np.ndarray, ends: np.ndarray, targets: np.ndarray,
+                   k: np.ndarray) -> np.ndarray:
+    out = np.empty(starts.shape[0])
+    for p in prange(starts.shape[0]):
+        out[p] = _low_snr_segment(starts[p, 0], starts[p, 1], ends[p, 0], ends[p, 1],
+                                  targets[p, 0], targets[p, 1], k[p])
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _split_pairs(starts: np.ndarray, ends: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """`_split` for each row's segment and target: shape (5, p)."""
+    out = np.empty((5, starts.shape[0]))
+    for p in range(starts.shape[0]):
+        out[:, p] = _split(starts[p, 0], starts[p, 1], ends[p, 0], ends[p, 1],
+                           targets[p, 0], targets[p, 1])
+    return out
+
+
 def _inverse_angle(d: np.ndarray, s: np.ndarray) -> np.ndarray:
     """v = atan2(d, s) / d for s >= 0 (tends to 1/s as d -> 0)."""
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -301,6 +322,22 @@ def segment_integrals(sensor: Sensor | str, starts: np.ndarray, ends: np.ndarray
     kk = np.broadcast_to(k[None, :], d.shape)
     return (_one_sided(sensor, kk, d, behind_start, behind)
             + _one_sided(sensor, kk, d, ahead_start, ahead))
+
+
+def paired_segment_integrals(sensor: Sensor | str, starts: np.ndarray, ends: np.ndarray,
+                             targets: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """`segment_integrals` for chosen (segment, target) pairs, row by row, shape (p,):
+    starts, ends, targets (p, 2) and k (p,) are aligned, so that a sparse verifier integrates
+    only the pairs it needs, with the same formulas and accuracy."""
+    sensor = Sensor(sensor)
+    starts, ends, targets = (np.ascontiguousarray(np.asarray(a, dtype=float).reshape(-1, 2))
+                             for a in (starts, ends, targets))
+    k = np.ascontiguousarray(np.broadcast_to(np.asarray(k, dtype=float), (targets.shape[0],)))
+    if sensor is Sensor.LOW_SNR:
+        return _low_snr_pairs(starts, ends, targets, k)
+    d, behind_start, behind, ahead_start, ahead = _split_pairs(starts, ends, targets)
+    return (_one_sided(sensor, k, d, behind_start, behind)
+            + _one_sided(sensor, k, d, ahead_start, ahead))
 
 
 def pass_capacity(sensor: Sensor | str, k: np.ndarray | float,

@@ -2,21 +2,26 @@
 
 This module is the judge of every plan (ours, a baseline's, a user's). It integrates the exact
 sensing model along whole piecewise-linear paths, about every target, summed over vehicles; it
-shares nothing with the planner's approximations (disks, passes, clusters).
+shares nothing with the planner's approximations (disks, passes, clusters). Large missions are
+integrated near each target only, with a rigorous bound on the rest (`verify`), at a cost that
+grows with segments x nearby targets rather than segments x targets.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit, prange
 from scipy.integrate import solve_ivp
+from scipy.spatial import cKDTree
 
 from .errors import InputError
 from .geometry.polyline import path_length, segment_lengths
 from .mission import Mission, Sensor
-from .sensing import polyline_low_snr, rate, segment_integrals
+from .sensing import paired_segment_integrals, polyline_low_snr, rate, segment_integrals
 
 __all__ = [
     "SATISFACTION_TOLERANCE",
@@ -32,6 +37,22 @@ __all__ = [
 SATISFACTION_TOLERANCE = 1e-6
 # Segment-target pairs evaluated at once: bounds memory at a few hundred MB.
 _PAIRS_PER_CHUNK = 1_000_000
+# The far field (`verify`): up to this many segment-target pairs, every pair is integrated.
+_DENSE_PAIRS = 2_000_000
+# The first cut-off, in units of the median k; it grows by _CUTOFF_GROWTH for the targets whose
+# verdict the far bound leaves open.
+_FIRST_CUTOFF_IN_K = 30.0
+_CUTOFF_GROWTH = 4.0
+# Cells per cut-off (the pyramid's finest side, and the longest piece of a segment), and the
+# largest cell side / distance at which a pyramid cell is bounded as a whole.
+_CELLS_PER_CUTOFF = 8
+_OPENING = 0.5
+# Caps on the pieces, on the finest level's cells and on its side (the cell grows to stay under).
+_MAX_PIECES = 20_000_000
+_MAX_CELLS = 4_000_000
+_MAX_SIDE = 4_000
+# Targets per cKDTree query (bounds the pair list's memory).
+_TARGETS_PER_QUERY = 20_000
 
 
 def collected_information(sensor: Sensor | str, points: np.ndarray, gain: float,
@@ -65,6 +86,8 @@ class Verification:
     path_lengths: np.ndarray
     path_times: np.ndarray
     end_errors: tuple[str, ...] = ()
+    # Upper bound on what the segments left out of `collected` add (0 where all were integrated)
+    far_bound: np.ndarray | None = None
 
     @property
     def satisfied(self) -> np.ndarray:
@@ -79,6 +102,14 @@ class Verification:
     def mission_time(self) -> float:
         """t_f: the largest end time over all vehicles."""
         return float(self.path_times.max()) if len(self.path_times) else 0.0
+
+    @property
+    def largest_far_bound(self) -> float:
+        """The largest far-field bound over the targets (nats; 0 when all pairs were
+        integrated): every collected value is within it of the dense integral."""
+        if self.far_bound is None or not len(self.far_bound):
+            return 0.0
+        return float(self.far_bound.max())
 
     @property
     def ratios(self) -> np.ndarray:
@@ -97,6 +128,7 @@ class Verification:
             "mission_time": self.mission_time,
             "ok": self.ok,
             "end_errors": list(self.end_errors),
+            "far_bound": self.largest_far_bound,
             "targets": [
                 {"id": tid, "required": float(req), "collected": float(col),
                  "satisfied": bool(sat)}
@@ -112,13 +144,21 @@ def verify(mission: Mission, paths: Mapping[str, np.ndarray]) -> Verification:
     paths maps vehicle id -> (m, 2) points traversed at the vehicle's speed; a vehicle
     without a path stays at its start (time 0). A path must start at its vehicle's start;
     one that misses its required end point is reported in `end_errors`.
+
+    Each target is integrated exactly along the segments near it (`_near_segments`); what
+    the others could add is counted as zero in `collected` and bounded in `far_bound`
+    (`_far_field_bounds`). Where that bound could change a verdict, the cut-off grows for that
+    target until it cannot (or until every segment is near: then the bound is 0). So
+    `satisfied` is the dense integrator's verdict, and `collected` is at most `far_bound`
+    below the dense value. Missions of at most _DENSE_PAIRS segment-target pairs are
+    integrated over every pair.
     """
     unknown = sorted(set(paths) - set(mission.vehicle_index))
     if unknown:
         raise InputError(f"path for unknown vehicle {unknown[0]!r}", column="vehicle")
     tolerance = 1e-6 * mission.scale
-    collected = np.zeros(len(mission.targets))
     lengths = np.zeros(len(mission.vehicles))
+    polylines = []
     end_errors = []
     for i, vehicle in enumerate(mission.vehicles):
         points = np.asarray(paths.get(vehicle.id, [vehicle.start]), dtype=float).reshape(-1, 2)
@@ -135,8 +175,8 @@ def verify(mission: Mission, paths: Mapping[str, np.ndarray]) -> Verification:
                               f"{points[-1][1]:g}), not at its required end "
                               f"({vehicle.end[0]:g}, {vehicle.end[1]:g})")
         lengths[i] = path_length(points)
-        collected += collected_information(mission.sensor, points, vehicle.gain,
-                                           mission.positions, mission.visibility)
+        polylines.append((points, vehicle.gain))
+    collected, far_bound = _collect(mission, _Segments.of(polylines))
     speeds = np.array([v.speed for v in mission.vehicles])
     return Verification(
         target_ids=tuple(t.id for t in mission.targets),
@@ -146,7 +186,185 @@ def verify(mission: Mission, paths: Mapping[str, np.ndarray]) -> Verification:
         path_lengths=lengths,
         path_times=lengths / speeds,
         end_errors=tuple(end_errors),
+        far_bound=far_bound,
     )
+
+
+@dataclass(frozen=True)
+class _Segments:
+    """Every vehicle's segments of positive length, with the flying vehicle's gain (w/V)."""
+
+    starts: np.ndarray
+    ends: np.ndarray
+    gains: np.ndarray
+    lengths: np.ndarray
+
+    @classmethod
+    def of(cls, polylines: list[tuple[np.ndarray, float]]) -> _Segments:
+        starts = [p[:-1] for p, _ in polylines]
+        ends = [p[1:] for p, _ in polylines]
+        gains = [np.full(len(p) - 1, g) for p, g in polylines]
+        starts, ends, gains = (np.concatenate(a) if a else np.zeros(0) for a in (starts, ends,
+                                                                                   gains))
+        starts, ends = starts.reshape(-1, 2), ends.reshape(-1, 2)
+        lengths = np.hypot(*(ends - starts).T)
+        keep = lengths > 0
+        return cls(starts[keep], ends[keep], gains[keep], lengths[keep])
+
+    def __len__(self) -> int:
+        return len(self.lengths)
+
+
+def _collect(mission: Mission, segments: _Segments) -> tuple[np.ndarray, np.ndarray]:
+    """(collected, far_bound) per target: see `verify`."""
+    n = len(mission.targets)
+    collected = np.zeros(n)
+    far_bound = np.zeros(n)
+    threshold = mission.required * (1.0 - SATISFACTION_TOLERANCE)
+    undecided = np.arange(n)
+    cutoff = _FIRST_CUTOFF_IN_K * float(np.median(mission.visibility)) if n else 0.0
+    while len(undecided) and len(segments):
+        if len(undecided) * len(segments) <= _DENSE_PAIRS:
+            targets, near = np.divmod(np.arange(len(undecided) * len(segments)), len(segments))
+            bound = np.zeros(len(undecided))
+        else:
+            targets, near, bound, cutoff = _near_and_far(mission, segments,
+                                                         undecided, cutoff)
+        part = _integrate(mission, segments, undecided, targets, near)
+        collected[undecided] = part
+        far_bound[undecided] = bound
+        open_ = (part < threshold[undecided]) & (part + bound >= threshold[undecided])
+        undecided = undecided[open_]
+        cutoff *= _CUTOFF_GROWTH
+    return collected, far_bound
+
+
+def _integrate(mission: Mission, segments: _Segments, chosen: np.ndarray, targets: np.ndarray,
+               near: np.ndarray) -> np.ndarray:
+    """Nats collected about each chosen target along its paired segments: pair p is
+    (segment near[p], target chosen[targets[p]])."""
+    total = np.zeros(len(chosen))
+    for lo in range(0, len(targets), _PAIRS_PER_CHUNK):
+        t = targets[lo:lo + _PAIRS_PER_CHUNK]
+        s = near[lo:lo + _PAIRS_PER_CHUNK]
+        j = chosen[t]
+        values = paired_segment_integrals(mission.sensor, segments.starts[s], segments.ends[s],
+                                          mission.positions[j], mission.visibility[j])
+        total += np.bincount(t, weights=segments.gains[s] * values, minlength=len(chosen))
+    return total
+
+
+def _near_and_far(mission: Mission, segments: _Segments, chosen: np.ndarray,
+                  cutoff: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Near pairs (target index into chosen, segment) and the far bound per chosen target at
+    a cut-off of at least `cutoff` (returned: it grows where the pieces would be too many).
+
+    Segments are cut into pieces no longer than a cell (cut-off / _CELLS_PER_CUTOFF); a segment
+    is near a target when one of its pieces' midpoints lies within the cut-off (scipy's
+    cKDTree finds them). Every other segment's pieces lie in pyramid cells that
+    `_far_field_bounds` bounds: a piece of length l whose points are all at least delta from
+    the target collects at most gain k^4 l / delta^4 (low-snr: the rate is k^4/r^4; shannon:
+    ln(1 + x) <= x), with delta = distance to the cell - l/2.
+    """
+    span = np.ptp(np.vstack([segments.starts, segments.ends]), axis=0)
+    cell = max(cutoff / _CELLS_PER_CUTOFF, float(segments.lengths.sum()) / _MAX_PIECES,
+               float(np.sqrt(span[0] * span[1] / _MAX_CELLS)), float(span.max()) / _MAX_SIDE)
+    cutoff = _CELLS_PER_CUTOFF * cell
+    pieces = np.maximum(1, np.ceil(segments.lengths / cell)).astype(np.int64)
+    owner = np.repeat(np.arange(len(segments)), pieces)
+    first = np.cumsum(pieces) - pieces
+    fraction = (np.arange(len(owner)) - first[owner] + 0.5) / pieces[owner]
+    middles = segments.starts[owner] + fraction[:, None] * (segments.ends
+                                                            - segments.starts)[owner]
+    masses = segments.gains[owner] * segments.lengths[owner] / pieces[owner]
+    positions = mission.positions[chosen]
+    piece_tree = cKDTree(middles)
+    found_targets, found_segments = [], []
+    for lo in range(0, len(chosen), _TARGETS_PER_QUERY):
+        pairs = cKDTree(positions[lo:lo + _TARGETS_PER_QUERY]).sparse_distance_matrix(
+            piece_tree, cutoff, output_type="ndarray")
+        keys = np.unique((pairs["i"].astype(np.int64) + lo) * len(segments) + owner[pairs["j"]])
+        found_targets.append(keys // len(segments))
+        found_segments.append(keys % len(segments))
+    corner = middles.min(axis=0)
+    pyramid = _Pyramid.of(middles - corner, masses, cell)
+    sums = _far_field_bounds(pyramid.masses, pyramid.offsets, pyramid.shapes, cell,
+                             0.5 * cell, np.ascontiguousarray(positions - corner),
+                             cutoff * (1.0 - 1e-12), _OPENING)
+    bound = mission.visibility[chosen] ** 4 * sums
+    return np.concatenate(found_targets), np.concatenate(found_segments), bound, cutoff
+
+
+@dataclass(frozen=True)
+class _Pyramid:
+    """Piece masses summed on square cells, level 0 of side `cell`, each next level of
+    twice the side, up to one cell; levels stored one after the other, row-major."""
+
+    masses: np.ndarray
+    offsets: np.ndarray
+    shapes: np.ndarray
+
+    @classmethod
+    def of(cls, middles: np.ndarray, masses: np.ndarray, cell: float) -> _Pyramid:
+        shape = np.floor(middles.max(axis=0) / cell).astype(np.int64) + 1
+        index = np.minimum(np.floor(middles / cell).astype(np.int64), shape - 1)
+        level = np.bincount(index[:, 0] * shape[1] + index[:, 1], weights=masses,
+                            minlength=int(shape.prod())).reshape(shape)
+        levels = [level]
+        while level.shape != (1, 1):
+            padded = np.zeros((level.shape[0] + level.shape[0] % 2,
+                               level.shape[1] + level.shape[1] % 2))
+            padded[:level.shape[0], :level.shape[1]] = level
+            level = padded[0::2, 0::2] + padded[1::2, 0::2] + padded[0::2, 1::2] \
+                + padded[1::2, 1::2]
+            levels.append(level)
+        sizes = [lv.size for lv in levels]
+        return cls(np.concatenate([lv.ravel() for lv in levels]),
+                   np.cumsum([0] + sizes[:-1]).astype(np.int64),
+                   np.array([lv.shape for lv in levels], dtype=np.int64))
+
+
+@njit(cache=True, parallel=True)
+def _far_field_bounds(masses: np.ndarray, offsets: np.ndarray, shapes: np.ndarray, cell: float,
+                      half_piece: float, targets: np.ndarray, cutoff: float,
+                      opening: float) -> np.ndarray:
+    """Per target, the sum of mass / delta^4 over pyramid cells, delta = the distance from the
+    target to the cell less half a piece, skipping the cells whose every point lies within the
+    cut-off (their pieces are near). A cell is taken whole once its side is at most
+    `opening` x delta; level-0 cells always are (delta > 0 there since cutoff >= 8 cells)."""
+    top = len(offsets) - 1
+    out = np.zeros(targets.shape[0])
+    for t in prange(targets.shape[0]):
+        tx, ty = targets[t, 0], targets[t, 1]
+        stack = np.empty((4 * top + 8, 3), dtype=np.int64)
+        stack[0] = (top, 0, 0)
+        depth = 1
+        total = 0.0
+        while depth:
+            depth -= 1
+            level, i, j = stack[depth]
+            mass = masses[offsets[level] + i * shapes[level, 1] + j]
+            if mass == 0.0:
+                continue
+            side = cell * 2.0**level
+            x0, y0 = i * side, j * side
+            near_x = max(x0 - tx, 0.0, tx - x0 - side)
+            near_y = max(y0 - ty, 0.0, ty - y0 - side)
+            far_x = max(abs(tx - x0), abs(tx - x0 - side))
+            far_y = max(abs(ty - y0), abs(ty - y0 - side))
+            if math.hypot(far_x, far_y) < cutoff:
+                continue
+            nearest = math.hypot(near_x, near_y)
+            delta = nearest - half_piece
+            if level == 0 or (nearest >= cutoff and side <= opening * delta):
+                total += mass / delta**4
+                continue
+            for ci in range(2 * i, min(2 * i + 2, shapes[level - 1, 0])):
+                for cj in range(2 * j, min(2 * j + 2, shapes[level - 1, 1])):
+                    stack[depth] = (level - 1, ci, cj)
+                    depth += 1
+        out[t] = total
+    return out
 
 
 def riccati_variance(sensor: Sensor | str, points: np.ndarray, speed: float, bandwidth: float,

@@ -1,7 +1,7 @@
 """`python -m benchmarks SUITE ...`: run benchmark suites, write results.json, RESULTS.md, PNGs.
 
-Suites: tsp, mtsp, cetsp, control, scaling, or `all` (each with its default instances and time
-limits); `report` only regenerates RESULTS.md and the plots from results.json.
+Suites: tsp, mtsp, cetsp, control, scaling, verify, or `all` (each with its default instances and
+time limits); `report` only regenerates RESULTS.md and the plots from results.json.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from .report import environment, load_results, store_suite, write_markdown, writ
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_LIMITS = {"tsp": 10.0, "mtsp": 60.0, "cetsp": 10.0, "control": 0.5, "scaling": 10.0,
-                  "regimes": 10.0}
+                  "regimes": 10.0, "verify": 0.0}
 
 
 def _say(message: str) -> None:
@@ -28,7 +28,7 @@ def _say(message: str) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     parser.add_argument("suite", choices=["tsp", "mtsp", "cetsp", "control", "scaling",
-                                          "regimes", "all", "report"])
+                                          "regimes", "verify", "all", "report"])
     parser.add_argument("--time-limit", type=float, default=None,
                         help="seconds per instance and solver (default per suite: "
                              + ", ".join(f"{k} {v:g}" for k, v in DEFAULT_LIMITS.items()) + ")")
@@ -39,7 +39,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--count", type=int, default=20, help="control: number of missions")
     parser.add_argument("--sizes", default=None,
-                        help="scaling: comma-separated targets:vehicles, e.g. 50:1,2000:10")
+                        help="scaling, verify: comma-separated targets:vehicles, e.g. 50:1,2000:10")
+    parser.add_argument("--dense", action="store_true",
+                        help="verify: also time the dense integrator (up to 20,000 targets)")
     parser.add_argument("--missions", type=int, default=10,
                         help="regimes: missions per family (default 10)")
     parser.add_argument("--seeds", type=int, default=5,
@@ -123,6 +125,10 @@ def _run_suite(suite: str, args: argparse.Namespace, names: list[str] | None,
     sizes = None
     if args.sizes:
         sizes = [tuple(int(x) for x in item.split(":")) for item in args.sizes.split(",")]
+    if suite == "verify":
+        from .verify_scaling import run_verify_scaling
+
+        return run_verify_scaling(sizes=sizes, dense=args.dense, report=_say)
     return run_scaling(sizes=sizes, time_limit=limit, seed=args.seed, report=_say)
 
 

@@ -8,7 +8,7 @@ import csv
 import io
 import json
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -17,8 +17,19 @@ from ..geometry.polyline import segment_lengths
 from ..tours import Plan
 from .folders import atomic_directory
 
-__all__ = ["atomic_directory", "waypoints_csv", "plan_json", "plan_geojson", "write_plan",
-           "FORMATS", "DEFAULT_FORMATS"]
+__all__ = ["atomic_directory", "waypoints_csv", "waypoint_rows", "plan_json", "plan_geojson",
+           "geojson_features", "write_plan", "FORMATS", "DEFAULT_FORMATS"]
+
+
+def waypoint_rows(plan: Plan) -> Iterator[list]:
+    """The rows of waypoints.csv, header first, one at a time (large plans stream)."""
+    yield ["vehicle", "seq", "x", "y", "t"]
+    speeds = {v.id: v.speed for v in plan.mission.vehicles}
+    for tour in plan.tours:
+        steps = segment_lengths(tour.points)
+        times = np.concatenate([[0.0], np.cumsum(steps)]) / speeds[tour.vehicle_id]
+        for seq, ((x, y), t) in enumerate(zip(tour.points, times, strict=True)):
+            yield [tour.vehicle_id, seq, repr(float(x)), repr(float(y)), repr(float(t))]
 
 
 def waypoints_csv(plan: Plan) -> str:
@@ -26,15 +37,7 @@ def waypoints_csv(plan: Plan) -> str:
     segment length / speed. Numbers are written in full (repr) so that verify re-reads them
     exactly."""
     buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["vehicle", "seq", "x", "y", "t"])
-    speeds = {v.id: v.speed for v in plan.mission.vehicles}
-    for tour in plan.tours:
-        steps = segment_lengths(tour.points)
-        times = np.concatenate([[0.0], np.cumsum(steps)]) / speeds[tour.vehicle_id]
-        for seq, ((x, y), t) in enumerate(zip(tour.points, times, strict=True)):
-            writer.writerow([tour.vehicle_id, seq, repr(float(x)), repr(float(y)),
-                             repr(float(t))])
+    csv.writer(buffer, lineterminator="\n").writerows(waypoint_rows(plan))
     return buffer.getvalue()
 
 
@@ -67,6 +70,7 @@ def plan_json(plan: Plan) -> dict:
                                                    strict=True)
         ],
         "end_errors": list(result.end_errors),
+        "far_bound": result.largest_far_bound,
         "solver": plan.solver.to_dict() if plan.solver is not None else {},
         "bound": plan.bound.to_dict() if plan.bound is not None else None,
     }
@@ -74,33 +78,37 @@ def plan_json(plan: Plan) -> dict:
 
 def plan_geojson(plan: Plan) -> dict:
     """Paths as LineStrings, targets as Points, visibility disks as Polygons, with ids."""
+    return {"type": "FeatureCollection", "features": list(geojson_features(plan))}
+
+
+def geojson_features(plan: Plan) -> Iterator[dict]:
+    """The features of plan.geojson, one at a time (large plans stream)."""
     from ..geometry import disk_polygons  # shapely stays in the geometry module
 
-    features = []
     for tour in plan.tours:
         coordinates = tour.points.tolist() if len(tour.points) > 1 else tour.points.tolist() * 2
-        features.append({"type": "Feature",
-                         "properties": {"kind": "path", "vehicle": tour.vehicle_id},
-                         "geometry": {"type": "LineString", "coordinates": coordinates}})
+        yield {"type": "Feature",
+               "properties": {"kind": "path", "vehicle": tour.vehicle_id},
+               "geometry": {"type": "LineString", "coordinates": coordinates}}
     clusters = plan.clusters or tuple(-1 for _ in plan.mission.targets)
     for target, cluster in zip(plan.mission.targets, clusters, strict=True):
-        features.append({"type": "Feature",
-                         "properties": {"kind": "target", "id": target.id, "k": target.k,
-                                        "required": target.info, "cluster": int(cluster)},
-                         "geometry": {"type": "Point", "coordinates": [target.x, target.y]}})
+        yield {"type": "Feature",
+               "properties": {"kind": "target", "id": target.id, "k": target.k,
+                              "required": target.info, "cluster": int(cluster)},
+               "geometry": {"type": "Point", "coordinates": [target.x, target.y]}}
     if plan.disk_radii is not None:
         for target, ring in zip(plan.mission.targets,
                                 disk_polygons(plan.mission.positions, plan.disk_radii),
                                 strict=True):
             if ring is not None:
-                features.append({"type": "Feature",
-                                 "properties": {"kind": "visibility_disk", "id": target.id},
-                                 "geometry": {"type": "Polygon", "coordinates": [ring]}})
-    return {"type": "FeatureCollection", "features": features}
+                yield {"type": "Feature",
+                       "properties": {"kind": "visibility_disk", "id": target.id},
+                       "geometry": {"type": "Polygon", "coordinates": [ring]}}
 
 
 def _write_waypoints(plan: Plan, folder: Path) -> None:
-    (folder / "waypoints.csv").write_text(waypoints_csv(plan), encoding="utf-8")
+    with open(folder / "waypoints.csv", "w", encoding="utf-8", newline="") as handle:
+        csv.writer(handle, lineterminator="\n").writerows(waypoint_rows(plan))
 
 
 def _write_json(plan: Plan, folder: Path) -> None:
@@ -109,8 +117,12 @@ def _write_json(plan: Plan, folder: Path) -> None:
 
 
 def _write_geojson(plan: Plan, folder: Path) -> None:
-    (folder / "plan.geojson").write_text(json.dumps(plan_geojson(plan)) + "\n",
-                                         encoding="utf-8")
+    """json.dumps(plan_geojson(plan)), written feature by feature."""
+    with open(folder / "plan.geojson", "w", encoding="utf-8") as handle:
+        handle.write('{"type": "FeatureCollection", "features": [')
+        for number, feature in enumerate(geojson_features(plan)):
+            handle.write((", " if number else "") + json.dumps(feature))
+        handle.write("]}\n")
 
 
 def _write_picture(plan: Plan, folder: Path) -> None:

@@ -82,7 +82,7 @@ def measure(targets: int, vehicles: int, family: str, method: str) -> dict:
     _dense(warm_mission, {v: p[:3] for v, p in warm_paths.items()})
     mission, paths = sweep_mission(targets, vehicles, family)
     rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    began = time.perf_counter()
+    began, cpu_began = time.perf_counter(), time.process_time()
     if method == "sparse":
         result = verify(mission, paths)
         collected, satisfied = result.collected, result.satisfied
@@ -92,16 +92,17 @@ def measure(targets: int, vehicles: int, family: str, method: str) -> dict:
         collected = _dense(mission, paths)
         satisfied = collected >= mission.required * (1 - 1e-6)
         extra = {}
-    seconds = time.perf_counter() - began
-    return {"verify_s": seconds, "segments": sum(len(p) - 1 for p in paths.values()),
+    seconds, cpu_seconds = time.perf_counter() - began, time.process_time() - cpu_began
+    return {"verify_s": seconds, "verify_cpu_s": cpu_seconds,
+            "segments": sum(len(p) - 1 for p in paths.values()),
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
             "rss_before_verify_mb": rss_before, "satisfied": int(satisfied.sum()),
             "collected_sum": float(np.sum(collected[np.isfinite(collected)])), **extra}
 
 
-def growth(rows: list[dict]) -> float | None:
-    """The exponent b of verify_s ~ a n^b, least squares in log-log over the rows given."""
-    points = [(r["size"], r["verify_s"]) for r in rows if r.get("verify_s")]
+def growth(rows: list[dict], field: str = "verify_s") -> float | None:
+    """The exponent b of field ~ a n^b, least squares in log-log over the rows given."""
+    points = [(r["size"], r[field]) for r in rows if r.get(field)]
     if len(points) < 2:
         return None
     n, s = np.log(np.array(points)).T
@@ -137,16 +138,19 @@ def run_verify_scaling(*, sizes: list[tuple[int, int]] | None, dense: bool,
                     row["status"] = f"over the {WALL_CAP_S:g} s cap"
                 rows.append(row)
                 report(f"verify {method} {family} {targets} x {vehicles}: "
-                       f"{row.get('verify_s', float('nan')):.2f} s, peak "
+                       f"{row.get('verify_s', float('nan')):.2f} s "
+                       f"(cpu {row.get('verify_cpu_s', float('nan')):.2f} s), peak "
                        f"{row.get('peak_rss_mb', float('nan')):.0f} MB {row.get('status', '')}")
-    exponents = {f"{family} {method}": growth([r for r in rows if r["family"] == family
-                                               and r["method"] == method])
-                 for family in FAMILIES for method in methods}
+    exponents = {f"{family} {method} {field}": growth([r for r in rows if r["family"] == family
+                                                       and r["method"] == method], field)
+                 for family in FAMILIES for method in methods
+                 for field in ("verify_s", "verify_cpu_s")}
     settings = {"mission": "one target per 900 m^2, k ~ U(1, 3), info ~ U(0.5, 3); uniform, or "
                            "clustered (N(centre, 40 m) around n/50 centres); boustrophedon "
                            "sweeps of vertical strips, rows 60 m apart",
                 "growth_exponents": exponents,
                 "memory": "peak RSS of the child (getrusage), mission and paths included",
+                "time": "verify_s wall clock, verify_cpu_s the process's CPU time (all threads)",
                 "caps": f"{WALL_CAP_S:g} s wall, {MEMORY_CAP_BYTES / 2**30:g} GiB address space"}
     return rows, settings
 

@@ -43,12 +43,13 @@ _DENSE_PAIRS = 2_000_000
 # verdict the far bound leaves open.
 _FIRST_CUTOFF_IN_K = 30.0
 _CUTOFF_GROWTH = 4.0
-# Cells per cut-off (the pyramid's finest side, and the longest piece of a segment), and the
-# largest cell side / distance at which a pyramid cell is bounded as a whole.
+# Cells per cut-off (the pyramid's finest side), cells per piece of a segment (at most), and
+# the largest cell side / distance at which a pyramid cell is bounded as a whole.
 _CELLS_PER_CUTOFF = 8
+_CELLS_PER_PIECE = 2
 _OPENING = 0.5
 # Caps on the pieces, on the finest level's cells and on its side (the cell grows to stay under).
-_MAX_PIECES = 20_000_000
+_MAX_PIECES = 10_000_000
 _MAX_CELLS = 4_000_000
 _MAX_SIDE = 4_000
 # Targets per cKDTree query (bounds the pair list's memory).
@@ -259,7 +260,8 @@ def _near_and_far(mission: Mission, segments: _Segments, chosen: np.ndarray,
     """Near pairs (target index into chosen, segment) and the far bound per chosen target at
     a cut-off of at least `cutoff` (returned: it grows where the pieces would be too many).
 
-    Segments are cut into pieces no longer than a cell (cut-off / _CELLS_PER_CUTOFF); a segment
+    Segments are cut into pieces no longer than _CELLS_PER_PIECE cells (a cell is cut-off /
+    _CELLS_PER_CUTOFF); a segment
     is near a target when one of its pieces' midpoints lies within the cut-off (scipy's
     cKDTree finds them). Every other segment's pieces lie in pyramid cells that
     `_far_field_bounds` bounds: a piece of length l whose points are all at least delta from
@@ -270,7 +272,8 @@ def _near_and_far(mission: Mission, segments: _Segments, chosen: np.ndarray,
     cell = max(cutoff / _CELLS_PER_CUTOFF, float(segments.lengths.sum()) / _MAX_PIECES,
                float(np.sqrt(span[0] * span[1] / _MAX_CELLS)), float(span.max()) / _MAX_SIDE)
     cutoff = _CELLS_PER_CUTOFF * cell
-    pieces = np.maximum(1, np.ceil(segments.lengths / cell)).astype(np.int64)
+    piece = _CELLS_PER_PIECE * cell
+    pieces = np.maximum(1, np.ceil(segments.lengths / piece)).astype(np.int64)
     owner = np.repeat(np.arange(len(segments)), pieces)
     first = np.cumsum(pieces) - pieces
     fraction = (np.arange(len(owner)) - first[owner] + 0.5) / pieces[owner]
@@ -283,13 +286,14 @@ def _near_and_far(mission: Mission, segments: _Segments, chosen: np.ndarray,
     for lo in range(0, len(chosen), _TARGETS_PER_QUERY):
         pairs = cKDTree(positions[lo:lo + _TARGETS_PER_QUERY]).sparse_distance_matrix(
             piece_tree, cutoff, output_type="ndarray")
-        keys = np.unique((pairs["i"].astype(np.int64) + lo) * len(segments) + owner[pairs["j"]])
+        keys = np.sort((pairs["i"].astype(np.int64) + lo) * len(segments) + owner[pairs["j"]])
+        keys = keys[np.r_[True, keys[1:] != keys[:-1]]] if len(keys) else keys
         found_targets.append(keys // len(segments))
         found_segments.append(keys % len(segments))
     corner = middles.min(axis=0)
     pyramid = _Pyramid.of(middles - corner, masses, cell)
     sums = _far_field_bounds(pyramid.masses, pyramid.offsets, pyramid.shapes, cell,
-                             0.5 * cell, np.ascontiguousarray(positions - corner),
+                             0.5 * piece, np.ascontiguousarray(positions - corner),
                              cutoff * (1.0 - 1e-12), _OPENING)
     bound = mission.visibility[chosen] ** 4 * sums
     return np.concatenate(found_targets), np.concatenate(found_segments), bound, cutoff
@@ -331,7 +335,8 @@ def _far_field_bounds(masses: np.ndarray, offsets: np.ndarray, shapes: np.ndarra
     """Per target, the sum of mass / delta^4 over pyramid cells, delta = the distance from the
     target to the cell less half a piece, skipping the cells whose every point lies within the
     cut-off (their pieces are near). A cell is taken whole once its side is at most
-    `opening` x delta; level-0 cells always are (delta > 0 there since cutoff >= 8 cells)."""
+    `opening` x delta; level-0 cells always are (delta >= cutoff - (sqrt 2 + 1) cells > 0
+    there, since cutoff = 8 cells and pieces are at most 2)."""
     top = len(offsets) - 1
     out = np.zeros(targets.shape[0])
     for t in prange(targets.shape[0]):

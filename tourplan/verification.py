@@ -146,13 +146,16 @@ def verify(mission: Mission, paths: Mapping[str, np.ndarray]) -> Verification:
     without a path stays at its start (time 0). A path must start at its vehicle's start;
     one that misses its required end point is reported in `end_errors`.
 
-    Each target is integrated exactly along the segments near it (`_near_segments`); what
-    the others could add is counted as zero in `collected` and bounded in `far_bound`
-    (`_far_field_bounds`). Where that bound could change a verdict, the cut-off grows for that
-    target until it cannot (or until every segment is near: then the bound is 0). So
-    `satisfied` is the dense integrator's verdict, and `collected` is at most `far_bound`
-    below the dense value. Missions of at most _DENSE_PAIRS segment-target pairs are
-    integrated over every pair.
+    Each target is integrated exactly along the segments near it (`_near_and_far`); what the
+    other segments add is counted as zero in `collected` and bounded in `far_bound`: with
+    pieces of at most l metres cut from the segments, and their gain x length summed on
+    square cells c of a pyramid, far_bound_j = k_j^4 sum_c mass_c / (dist(target_j, c) -
+    l/2)^4, which is at least what the left-out segments collect (low-snr's rate is
+    w k^4 / r^4; shannon's w ln(1 + k^4/r^4) is less). So dense - far_bound <= collected <=
+    dense. Where that bound could change a verdict, the cut-off grows (x _CUTOFF_GROWTH) for
+    that target until it cannot, or until every segment is near (then the bound is 0); so
+    `satisfied` is the dense integrator's verdict. Up to _DENSE_PAIRS segment-target pairs,
+    every pair is integrated (far_bound 0).
     """
     unknown = sorted(set(paths) - set(mission.vehicle_index))
     if unknown:

@@ -264,12 +264,12 @@ def _near_and_far(mission: Mission, segments: _Segments, chosen: np.ndarray,
     a cut-off of at least `cutoff` (returned: it grows where the pieces would be too many).
 
     Segments are cut into pieces no longer than _CELLS_PER_PIECE cells (a cell is cut-off /
-    _CELLS_PER_CUTOFF); a segment
-    is near a target when one of its pieces' midpoints lies within the cut-off (scipy's
-    cKDTree finds them). Every other segment's pieces lie in pyramid cells that
-    `_far_field_bounds` bounds: a piece of length l whose points are all at least delta from
-    the target collects at most gain k^4 l / delta^4 (low-snr: the rate is k^4/r^4; shannon:
-    ln(1 + x) <= x), with delta = distance to the cell - l/2.
+    _CELLS_PER_CUTOFF); a segment is near a target when one of its pieces' midpoints lies
+    within the cut-off (scipy's cKDTree finds them, in the same shifted coordinates as the
+    pyramid, so that both see the same distances). Every other segment's pieces lie in
+    pyramid cells that `_far_field_bounds` bounds: a piece of length l whose points are all
+    at least delta from the target collects at most gain k^4 l / delta^4 (low-snr: the rate
+    is k^4/r^4; shannon: ln(1 + x) <= x), with delta = distance to the cell - l/2.
     """
     span = np.ptp(np.vstack([segments.starts, segments.ends]), axis=0)
     cell = max(cutoff / _CELLS_PER_CUTOFF, float(segments.lengths.sum()) / _MAX_PIECES,
@@ -283,7 +283,9 @@ def _near_and_far(mission: Mission, segments: _Segments, chosen: np.ndarray,
     middles = segments.starts[owner] + fraction[:, None] * (segments.ends
                                                             - segments.starts)[owner]
     masses = segments.gains[owner] * segments.lengths[owner] / pieces[owner]
-    positions = mission.positions[chosen]
+    corner = middles.min(axis=0)
+    middles -= corner
+    positions = np.ascontiguousarray(mission.positions[chosen] - corner)
     piece_tree = cKDTree(middles)
     found_targets, found_segments = [], []
     for lo in range(0, len(chosen), _TARGETS_PER_QUERY):
@@ -293,11 +295,9 @@ def _near_and_far(mission: Mission, segments: _Segments, chosen: np.ndarray,
         keys = keys[np.r_[True, keys[1:] != keys[:-1]]] if len(keys) else keys
         found_targets.append(keys // len(segments))
         found_segments.append(keys % len(segments))
-    corner = middles.min(axis=0)
-    pyramid = _Pyramid.of(middles - corner, masses, cell)
+    pyramid = _Pyramid.of(middles, masses, cell)
     sums = _far_field_bounds(pyramid.masses, pyramid.offsets, pyramid.shapes, cell,
-                             0.5 * piece, np.ascontiguousarray(positions - corner),
-                             cutoff * (1.0 - 1e-12), _OPENING)
+                             0.5 * piece, positions, cutoff * (1.0 - 1e-12), _OPENING)
     bound = mission.visibility[chosen] ** 4 * sums
     return np.concatenate(found_targets), np.concatenate(found_segments), bound, cutoff
 

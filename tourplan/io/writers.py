@@ -8,7 +8,7 @@ import csv
 import io
 import json
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -17,19 +17,18 @@ from ..geometry.polyline import segment_lengths
 from ..tours import Plan
 from .folders import atomic_directory
 
-__all__ = ["atomic_directory", "waypoints_csv", "plan_json", "plan_geojson", "write_plan",
-           "FORMATS", "DEFAULT_FORMATS"]
+__all__ = ["atomic_directory", "waypoints_csv", "waypoint_rows", "plan_json", "plan_geojson",
+           "geojson_features", "write_plan", "FORMATS", "DEFAULT_FORMATS"]
 
 
-def waypoints_csv(plan: Plan) -> str:
-    """vehicle,seq,x,y,t: each vehicle's polyline from its start at t = 0; t grows by
-    segment length / speed. A geolocated mission adds lat,lon beside x,y (x, y stay the
-    planning frame's metres). Numbers are written in full (repr) so that verify re-reads
-    them exactly."""
+def waypoint_rows(plan: Plan) -> Iterator[list]:
+    """The rows of waypoints.csv, header first, one at a time (large plans stream):
+    vehicle,seq,x,y,t: each vehicle's polyline from its start at t = 0; t grows by segment
+    length / speed. A geolocated mission adds lat,lon beside x,y (x, y stay the planning
+    frame's metres). Numbers are written in full (repr) so that verify re-reads them
+    exactly."""
     frame = plan.mission.frame
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["vehicle", "seq", "x", "y"] + (["lat", "lon"] if frame else []) + ["t"])
+    yield ["vehicle", "seq", "x", "y"] + (["lat", "lon"] if frame else []) + ["t"]
     speeds = {v.id: v.speed for v in plan.mission.vehicles}
     for tour in plan.tours:
         steps = segment_lengths(tour.points)
@@ -37,8 +36,14 @@ def waypoints_csv(plan: Plan) -> str:
         lonlat = frame.to_lonlat(tour.points) if frame else [()] * len(tour.points)
         for seq, ((x, y), degrees, t) in enumerate(zip(tour.points, lonlat, times,
                                                        strict=True)):
-            writer.writerow([tour.vehicle_id, seq, repr(float(x)), repr(float(y)),
-                             *(repr(float(v)) for v in degrees[::-1]), repr(float(t))])
+            yield [tour.vehicle_id, seq, repr(float(x)), repr(float(y)),
+                   *(repr(float(v)) for v in degrees[::-1]), repr(float(t))]
+
+
+def waypoints_csv(plan: Plan) -> str:
+    """waypoints.csv as one string (see `waypoint_rows`)."""
+    buffer = io.StringIO()
+    csv.writer(buffer, lineterminator="\n").writerows(waypoint_rows(plan))
     return buffer.getvalue()
 
 
@@ -71,6 +76,7 @@ def plan_json(plan: Plan) -> dict:
                                                    strict=True)
         ],
         "end_errors": list(result.end_errors),
+        "far_bound": result.largest_far_bound,
         "solver": plan.solver.to_dict() if plan.solver is not None else {},
         "bound": plan.bound.to_dict() if plan.bound is not None else None,
         "frame": plan.mission.frame.to_dict() if plan.mission.frame is not None else None,
@@ -88,6 +94,17 @@ def plan_geojson(plan: Plan) -> dict:
     visibility disks as Polygons with counter-clockwise rings, with ids. RFC 7946 (WGS84
     lon, lat to 1e-7 degrees) for a geolocated mission; otherwise the same features in local
     metres, declared so in the "tourplan:frame" member."""
+    return {"type": "FeatureCollection", "features": list(geojson_features(plan)),
+            "tourplan:frame": _geojson_frame(plan)}
+
+
+def _geojson_frame(plan: Plan) -> dict | str:
+    frame = plan.mission.frame
+    return frame.to_dict() if frame is not None else LOCAL_FRAME
+
+
+def geojson_features(plan: Plan) -> Iterator[dict]:
+    """The features of plan.geojson, one at a time (large plans stream)."""
     from ..geometry import disk_polygons  # shapely stays in the geometry module
 
     frame = plan.mission.frame
@@ -97,38 +114,33 @@ def plan_geojson(plan: Plan) -> dict:
             return np.asarray(xy, dtype=float).reshape(-1, 2).tolist()
         return np.round(frame.to_lonlat(xy), GEOJSON_DECIMALS).tolist()
 
-    features = []
     for tour in plan.tours:
         moves = bool(segment_lengths(tour.points).sum() > 0)
         geometry = ({"type": "LineString", "coordinates": coordinates(tour.points)} if moves
                     else {"type": "Point", "coordinates": coordinates(tour.points[0])[0]})
-        features.append({"type": "Feature",
-                         "properties": {"kind": "path", "vehicle": tour.vehicle_id},
-                         "geometry": geometry})
+        yield {"type": "Feature", "properties": {"kind": "path", "vehicle": tour.vehicle_id},
+               "geometry": geometry}
     clusters = plan.clusters or tuple(-1 for _ in plan.mission.targets)
     for target, cluster in zip(plan.mission.targets, clusters, strict=True):
-        features.append({"type": "Feature",
-                         "properties": {"kind": "target", "id": target.id, "k": target.k,
-                                        "required": target.info, "cluster": int(cluster)},
-                         "geometry": {"type": "Point",
-                                      "coordinates": coordinates([target.x, target.y])[0]}})
+        yield {"type": "Feature",
+               "properties": {"kind": "target", "id": target.id, "k": target.k,
+                              "required": target.info, "cluster": int(cluster)},
+               "geometry": {"type": "Point",
+                            "coordinates": coordinates([target.x, target.y])[0]}}
     if plan.disk_radii is not None:
         for target, ring in zip(plan.mission.targets,
                                 disk_polygons(plan.mission.positions, plan.disk_radii),
                                 strict=True):
             if ring is not None:
                 # counter-clockwise in metres, and so in lon, lat: the frame keeps orientation
-                features.append({"type": "Feature",
-                                 "properties": {"kind": "visibility_disk", "id": target.id},
-                                 "geometry": {"type": "Polygon",
-                                              "coordinates": [coordinates(ring)]}})
-    collection: dict = {"type": "FeatureCollection", "features": features}
-    collection["tourplan:frame"] = frame.to_dict() if frame is not None else LOCAL_FRAME
-    return collection
+                yield {"type": "Feature",
+                       "properties": {"kind": "visibility_disk", "id": target.id},
+                       "geometry": {"type": "Polygon", "coordinates": [coordinates(ring)]}}
 
 
 def _write_waypoints(plan: Plan, folder: Path) -> None:
-    (folder / "waypoints.csv").write_text(waypoints_csv(plan), encoding="utf-8")
+    with open(folder / "waypoints.csv", "w", encoding="utf-8", newline="") as handle:
+        csv.writer(handle, lineterminator="\n").writerows(waypoint_rows(plan))
 
 
 def _write_json(plan: Plan, folder: Path) -> None:
@@ -137,8 +149,12 @@ def _write_json(plan: Plan, folder: Path) -> None:
 
 
 def _write_geojson(plan: Plan, folder: Path) -> None:
-    (folder / "plan.geojson").write_text(json.dumps(plan_geojson(plan)) + "\n",
-                                         encoding="utf-8")
+    """json.dumps(plan_geojson(plan)), written feature by feature."""
+    with open(folder / "plan.geojson", "w", encoding="utf-8") as handle:
+        handle.write('{"type": "FeatureCollection", "features": [')
+        for number, feature in enumerate(geojson_features(plan)):
+            handle.write((", " if number else "") + json.dumps(feature))
+        handle.write('], "tourplan:frame": ' + json.dumps(_geojson_frame(plan)) + "}\n")
 
 
 def _write_report(plan: Plan, folder: Path) -> None:

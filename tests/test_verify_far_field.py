@@ -51,7 +51,7 @@ def _random_mission(seed: int, sensor: Sensor, clustered: bool, far_vehicle: boo
 
 def _sparse(mission: Mission, paths: dict[str, np.ndarray]) -> verification.Verification:
     """verify with the dense rule off and a first cut-off of 3 k: the far field is cut."""
-    with (mock.patch.object(verification, "_DENSE_PAIRS", 0),
+    with (mock.patch.object(verification, "DENSE_PAIRS", 0),
           mock.patch.object(verification, "_FIRST_CUTOFF_IN_K", 3.0)):
         return verify(mission, paths)
 
@@ -118,7 +118,7 @@ def test_tight_targets_get_the_dense_verdict(sensor, side):
 
 
 def test_small_missions_integrate_every_pair(two_targets):
-    """Below _DENSE_PAIRS pairs nothing is cut: the bound is 0 and the values are dense."""
+    """Below DENSE_PAIRS pairs nothing is cut: the bound is 0 and the values are dense."""
     path = np.array([[0.0, 0.0], [30.0, 0.0], [30.0, 30.0]])
     result = verify(two_targets, {"v": path})
     assert (result.far_bound == 0).all() and result.to_dict()["far_bound"] == 0.0

@@ -31,6 +31,7 @@ __all__ = [
     "segment_integrals",
     "paired_segment_integrals",
     "polyline_low_snr",
+    "kernel_arrays",
     "pass_capacity",
     "pass_radius",
     "pass_through_capacity",
@@ -174,6 +175,18 @@ def _low_snr_matrix(starts: np.ndarray, ends: np.ndarray, targets: np.ndarray,
     return out
 
 
+def kernel_arrays(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Contiguous float64 read-only views, as every compiled kernel here takes them: a kernel
+    sees one argument type whatever its caller holds (a writable array where the warm-up
+    passed a read-only one would compile again, inside a run's clock)."""
+    views = []
+    for array in arrays:
+        view = np.ascontiguousarray(array, dtype=float).view()
+        view.flags.writeable = False
+        views.append(view)
+    return tuple(views)
+
+
 @njit(cache=True, error_model="numpy", parallel=True)
 def polyline_low_snr(points: np.ndarray, targets: np.ndarray, k: np.ndarray) -> np.ndarray:
     """Integral of k^4/r^4 along a whole polyline about each target, shape (n,): the sums of
@@ -315,9 +328,9 @@ def segment_integrals(sensor: Sensor | str, starts: np.ndarray, ends: np.ndarray
     ends = np.asarray(ends, dtype=float).reshape(-1, 2)
     targets = np.asarray(targets, dtype=float).reshape(-1, 2)
     k = np.broadcast_to(np.asarray(k, dtype=float), (targets.shape[0],))
-    starts, ends, targets = (np.ascontiguousarray(a) for a in (starts, ends, targets))
+    starts, ends, targets = kernel_arrays(starts, ends, targets)
     if sensor is Sensor.LOW_SNR:
-        return _low_snr_matrix(starts, ends, targets, np.ascontiguousarray(k))
+        return _low_snr_matrix(starts, ends, targets, *kernel_arrays(k))
     d, behind_start, behind, ahead_start, ahead = _split_matrix(starts, ends, targets)
     kk = np.broadcast_to(k[None, :], d.shape)
     return (_one_sided(sensor, kk, d, behind_start, behind)
@@ -330,9 +343,9 @@ def paired_segment_integrals(sensor: Sensor | str, starts: np.ndarray, ends: np.
     starts, ends, targets (p, 2) and k (p,) are aligned, so that a sparse verifier integrates
     only the pairs it needs, with the same formulas and accuracy."""
     sensor = Sensor(sensor)
-    starts, ends, targets = (np.ascontiguousarray(np.asarray(a, dtype=float).reshape(-1, 2))
-                             for a in (starts, ends, targets))
-    k = np.ascontiguousarray(np.broadcast_to(np.asarray(k, dtype=float), (targets.shape[0],)))
+    starts, ends, targets = kernel_arrays(*(np.asarray(a, dtype=float).reshape(-1, 2)
+                                            for a in (starts, ends, targets)))
+    k, = kernel_arrays(np.broadcast_to(np.asarray(k, dtype=float), (targets.shape[0],)))
     if sensor is Sensor.LOW_SNR:
         return _low_snr_pairs(starts, ends, targets, k)
     d, behind_start, behind, ahead_start, ahead = _split_pairs(starts, ends, targets)

@@ -21,10 +21,17 @@ from scipy.spatial import cKDTree
 from .errors import InputError
 from .geometry.polyline import path_length, segment_lengths
 from .mission import Mission, Sensor
-from .sensing import paired_segment_integrals, polyline_low_snr, rate, segment_integrals
+from .sensing import (
+    kernel_arrays,
+    paired_segment_integrals,
+    polyline_low_snr,
+    rate,
+    segment_integrals,
+)
 
 __all__ = [
     "SATISFACTION_TOLERANCE",
+    "DENSE_PAIRS",
     "Verification",
     "path_length",
     "collected_information",
@@ -38,7 +45,7 @@ SATISFACTION_TOLERANCE = 1e-6
 # Segment-target pairs evaluated at once: bounds memory at a few hundred MB.
 _PAIRS_PER_CHUNK = 1_000_000
 # The far field (`verify`): up to this many segment-target pairs, every pair is integrated.
-_DENSE_PAIRS = 2_000_000
+DENSE_PAIRS = 2_000_000
 # The first cut-off, in units of the median k; it grows by _CUTOFF_GROWTH for the targets whose
 # verdict the far bound leaves open.
 _FIRST_CUTOFF_IN_K = 30.0
@@ -65,9 +72,7 @@ def collected_information(sensor: Sensor | str, points: np.ndarray, gain: float,
     if len(points) < 2:
         return total
     if Sensor(sensor) is Sensor.LOW_SNR:  # compiled, without the (segments x targets) matrix
-        return gain * polyline_low_snr(np.ascontiguousarray(points),
-                                       np.ascontiguousarray(targets),
-                                       np.ascontiguousarray(k, dtype=float))
+        return gain * polyline_low_snr(*kernel_arrays(points, targets, k))
     chunk = max(1, _PAIRS_PER_CHUNK // max(1, len(targets)))
     for lo in range(0, len(points) - 1, chunk):
         hi = min(len(points) - 1, lo + chunk)
@@ -154,7 +159,7 @@ def verify(mission: Mission, paths: Mapping[str, np.ndarray]) -> Verification:
     w k^4 / r^4; shannon's w ln(1 + k^4/r^4) is less). So dense - far_bound <= collected <=
     dense. Where that bound could change a verdict, the cut-off grows (x _CUTOFF_GROWTH) for
     that target until it cannot, or until every segment is near (then the bound is 0); so
-    `satisfied` is the dense integrator's verdict. Up to _DENSE_PAIRS segment-target pairs,
+    `satisfied` is the dense integrator's verdict. Up to DENSE_PAIRS segment-target pairs,
     every pair is integrated (far_bound 0).
     """
     unknown = sorted(set(paths) - set(mission.vehicle_index))
@@ -194,6 +199,18 @@ def verify(mission: Mission, paths: Mapping[str, np.ndarray]) -> Verification:
     )
 
 
+def load_far_field_kernels(mission: Mission, paths: Mapping[str, np.ndarray]) -> None:
+    """Compile (or load from numba's cache) what the far field of a large mission's
+    verification runs, on a small mission's paths: `verify` only reaches it above
+    DENSE_PAIRS, and a planner's first such verification should not pay for it."""
+    polylines = [(np.asarray(paths[v.id], dtype=float).reshape(-1, 2), v.gain)
+                 for v in mission.vehicles if v.id in paths]
+    segments = _Segments.of(polylines)
+    if len(segments):
+        _near_and_far(mission, segments, np.arange(len(mission.targets)),
+                      _FIRST_CUTOFF_IN_K * float(np.median(mission.visibility)))
+
+
 @dataclass(frozen=True)
 class _Segments:
     """Every vehicle's segments of positive length, with the flying vehicle's gain (w/V)."""
@@ -228,7 +245,7 @@ def _collect(mission: Mission, segments: _Segments) -> tuple[np.ndarray, np.ndar
     undecided = np.arange(n)
     cutoff = _FIRST_CUTOFF_IN_K * float(np.median(mission.visibility)) if n else 0.0
     while len(undecided) and len(segments):
-        if len(undecided) * len(segments) <= _DENSE_PAIRS:
+        if len(undecided) * len(segments) <= DENSE_PAIRS:
             targets, near = np.divmod(np.arange(len(undecided) * len(segments)), len(segments))
             bound = np.zeros(len(undecided))
         else:

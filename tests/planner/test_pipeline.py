@@ -161,33 +161,83 @@ def test_turn_radius_vehicle_avoids_loops_at_small_disks(sensor):
     assert result.mission_time < 30.0
 
 
-def test_nothing_compiles_inside_the_time_limit():
+_COMPILES_WHILE_PLANNING = """
+import json, sys
+from numba.core import event
+from benchmarks.regimes_suite import family_mission
+from tourplan import Sensor, plan
+from tourplan.planner.pipeline import load_kernels
+
+load_kernels()
+compiled = []
+
+
+class Compiles(event.Listener):
+    def on_start(self, ev):
+        compiled.append(f"{ev.data.get('dispatcher')} {ev.data.get('args')}")
+
+    def on_end(self, ev):
+        pass
+
+
+event.register("numba:compile", Compiles())
+for family in ("loiters_mixed", "mixed_speeds", "turn_fixed_ends"):
+    for sensor in Sensor:
+        mission = family_mission(family, 0).replace(sensor=sensor)
+        plan(mission, time_limit=0.3, seed=0)
+        plan(mission, iterations=2, seed=0)
+print(json.dumps(compiled))
+"""
+
+
+def test_nothing_compiles_inside_the_time_limit(tmp_path):
     """After `load_kernels` (which runs before the clock starts), planning compiles nothing:
-    a first run (empty numba cache) then spends its whole time limit searching, as a warm one
-    does. A numba dispatcher seeing a new argument type (e.g. a writable array where the
-    warm-up passed a read-only one) would compile, or load from the cache, inside the clock."""
+    a first run then spends its whole time limit searching, as a warm one does. In a new
+    process with an empty numba cache (as on a fresh install), so that every kernel the
+    warm-up missed would compile here: a writable array where the warm-up passed a read-only
+    one, a routing path (exact, search) or sensor it did not take."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"),
+               PYTHONPATH=os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]))
+    done = subprocess.run([sys.executable, "-c", _COMPILES_WHILE_PLANNING], cwd=root, env=env,
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert json.loads(done.stdout.strip().splitlines()[-1]) == []
+
+
+def test_the_far_field_of_a_large_verification_is_loaded_ahead(monkeypatch):
+    """The verifier's far field (used above DENSE_PAIRS: large missions) is compiled by
+    `load_kernels` too: verifying with it afterwards compiles nothing."""
     from numba.core import event
 
-    from benchmarks.regimes_suite import family_mission
+    from tourplan import verification
     from tourplan.planner.pipeline import load_kernels
 
     load_kernels()
+    mission = Mission(tuple(Target(f"t{i}", 10.0 * i, 5.0, k=2.0, info=0.5) for i in range(30)),
+                      (Vehicle("v", 0.0, 0.0, 1.0, 1.0),))
+    path = np.array([[0.0, 0.0], [300.0, 0.0], [300.0, 10.0]])
     compiled = []
 
     class Compiles(event.Listener):
         def on_start(self, ev):
-            compiled.append(f"{ev.data.get('dispatcher')} {ev.data.get('args')}")
+            compiled.append(str(ev.data.get("dispatcher")))
 
         def on_end(self, ev):
             pass
 
+    monkeypatch.setattr(verification, "DENSE_PAIRS", 0)  # the far field, on a small mission
     listener = Compiles()
     event.register("numba:compile", listener)
     try:
-        for family in ("loiters_mixed", "mixed_speeds", "turn_fixed_ends"):
-            mission = family_mission(family, 0)
-            for sensor in Sensor:
-                plan(mission.replace(sensor=sensor), time_limit=0.5, seed=0)
+        result = verification.verify(mission, {"v": path})
     finally:
         event.unregister("numba:compile", listener)
     assert compiled == []
+    assert result.far_bound.max() > 0  # the far field was really used

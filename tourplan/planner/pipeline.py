@@ -34,7 +34,13 @@ from ..mission import MAX_COORDINATE, Mission, Sensor, Target, Vehicle
 from ..routing import solve_routing
 from ..stop import Stop
 from ..tours import Plan, Tour
-from ..verification import Verification, collected_information, verify
+from ..verification import (
+    DENSE_PAIRS,
+    Verification,
+    collected_information,
+    load_far_field_kernels,
+    verify,
+)
 from .callbacks import PlanCallbacks
 from .costs import routing_problem
 from .loiters import DiskState, assign_loiters, initial_state
@@ -69,6 +75,9 @@ POLISH_MAX_ITERATIONS = 1500
 # iteration: --iterations 50 then searches about as much as the clock's first second.
 ROUTING_ITERATIONS_PER_ITERATION = 10
 _EXPECTED_VERIFICATIONS = 4  # refine-verify rounds after routing: first, repairs, growth
+# Above DENSE_PAIRS the verifier integrates the pairs near each target: at 10,000 and 100,000
+# targets it took about what this many pairs per target cost on the dense path.
+_NEAR_PAIRS_PER_TARGET = 200
 # Fleets up to this size also try every free-end vehicle left idle (`_try_idling`).
 _IDLE_TRIALS_UP_TO = 4
 
@@ -107,8 +116,11 @@ def load_kernels() -> None:
                     for i, a in enumerate(ring))
     fleet = (Vehicle("a", 0.0, 0.0, 1.0, 1.0), Vehicle("b", 0.0, 1.0, 1.0, 1.0, turn_radius=1.0))
     for sensor in Sensor:
-        _plan(Mission(targets, fleet, sensor), PlannerParams(iterations=3, polish=False),
-              PlanCallbacks())
+        # 14 targets: the search and the turn-radius tours; 3: the exact routes.
+        for mission in (Mission(targets, fleet, sensor), Mission(targets[:3], fleet, sensor)):
+            warm = _plan(mission, PlannerParams(iterations=3, polish=False), PlanCallbacks())
+            load_far_field_kernels(mission, warm.paths)
+            _verification_seconds(mission)  # what a clocked run probes
 
 
 def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> Plan:
@@ -308,14 +320,18 @@ def _plan_variant(mission: Mission, initial: DiskState, pass_radii: np.ndarray, 
 
 def _verification_seconds(mission: Mission) -> float:
     """Seconds one verification of a plan is expected to take, measured on a sample: its
-    cost grows with targets x path segments (about targets + vehicles segments per plan)."""
+    cost grows with the segment-target pairs it integrates, every pair (targets x about
+    targets + vehicles segments) up to DENSE_PAIRS, then those near each target (measured:
+    about _NEAR_PAIRS_PER_TARGET)."""
     sample = mission.positions[: min(len(mission.targets), 200)]
     path = np.vstack([mission.vehicles[0].start, sample])
-    path.setflags(write=False)  # as the tours' points are: the compiled kernel sees one type
     k = mission.visibility[: len(sample)]
     collected_information(mission.sensor, path[:2], 1.0, sample[:1], k[:1])  # load compiled code
     begun = time.perf_counter()
     collected_information(mission.sensor, path, 1.0, sample, k)
     per_pair = (time.perf_counter() - begun) / max(1, len(sample) * (len(path) - 1))
     n = len(mission.targets)
-    return per_pair * n * (n + len(mission.vehicles))
+    pairs = n * (n + len(mission.vehicles))
+    if pairs > DENSE_PAIRS:
+        pairs = DENSE_PAIRS + _NEAR_PAIRS_PER_TARGET * n
+    return per_pair * pairs

@@ -7,8 +7,10 @@ from .flight import tour_path
 from .polyline import (
            CHORD_ANGLE,
            CHORD_TOLERANCE,
+           LOITER_RUN,
            circle_arc,
            drop_repeats,
+           loiter_runs,
            path_length,
            segment_lengths,
 )
@@ -16,4 +18,5 @@ from .through_disks import shortest_through_disks
 
 __all__ = ["POORLY_VISIBLE_RATIO", "Disks", "disk_polygons", "pass_radii", "visibility_disks",
            "dubins_length", "dubins_path", "tour_path", "CHORD_ANGLE", "CHORD_TOLERANCE",
-           "circle_arc", "drop_repeats", "path_length", "segment_lengths", "shortest_through_disks"]
+           "LOITER_RUN", "circle_arc", "drop_repeats", "loiter_runs", "path_length",
+           "segment_lengths", "shortest_through_disks"]

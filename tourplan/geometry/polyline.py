@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 __all__ = ["CHORD_TOLERANCE", "CHORD_ANGLE", "path_length", "segment_lengths", "circle_arc",
-           "drop_repeats"]
+           "drop_repeats", "LOITER_RUN", "loiter_runs"]
 
 
 def segment_lengths(points: np.ndarray) -> np.ndarray:
@@ -41,3 +41,40 @@ def drop_repeats(points: np.ndarray) -> np.ndarray:
         return points
     keep = np.r_[True, segment_lengths(points) > 0]
     return points[keep]
+
+
+# Runs of this many polyline vertices equidistant from a target, with equal steps, are a
+# loiter circle (the planner samples circles by `circle_arc`).
+LOITER_RUN = 3
+
+
+def loiter_runs(points: np.ndarray, centres: np.ndarray
+                ) -> list[tuple[int, int, tuple[np.ndarray, float, float]]]:
+    """Loiter circles in a polyline: (first vertex, last vertex, (centre, radius, sweep)) for
+    each run of at least LOITER_RUN vertices equidistant from a served target's centre with
+    equal steps, in path order (vertex 0, the start, is never part of one)."""
+    runs = []
+    i = 1
+    distances = np.hypot(points[:, None, 0] - centres[None, :, 0],
+                         points[:, None, 1] - centres[None, :, 1])
+    steps = np.r_[segment_lengths(points), np.nan]
+    while i < len(points):
+        found = None
+        for c in range(len(centres)):
+            radius = distances[i, c]
+            j = i
+            while (j + 1 < len(points) and abs(distances[j + 1, c] - radius) <= 1e-9 * radius
+                   and abs(steps[j] - steps[i]) <= 1e-6 * steps[i]):
+                j += 1
+            if j - i + 1 >= LOITER_RUN and radius > 0:
+                found = (c, j)
+                break
+        if found is None:
+            i += 1
+            continue
+        c, j = found
+        angles = np.arctan2(points[i:j + 1, 1] - centres[c, 1], points[i:j + 1, 0] - centres[c, 0])
+        turns = (np.diff(angles) + math.pi) % (2 * math.pi) - math.pi
+        runs.append((i, j, (centres[c].copy(), float(distances[i, c]), float(turns.sum()))))
+        i = j + 1
+    return runs

@@ -33,7 +33,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from ..geometry import circle_arc, pass_radii, path_length, segment_lengths, tour_path
+from ..geometry import circle_arc, loiter_runs, pass_radii, path_length, tour_path
 from ..mission import Mission
 from ..nlp import ca, regularisation, straight_information
 from ..sensing import segment_integrals
@@ -66,9 +66,6 @@ _LEG_SMOOTHING = 1e-5
 _PAIR_REACH = 6.0
 _PAIR_FLOOR = 1e-6
 _ALL_PAIRS = 20_000
-# Runs of this many polyline vertices equidistant from a target, with equal steps, are a
-# loiter circle (the planner samples circles by `refine.circle_arc`).
-_LOITER_RUN = 3
 # Collected / required beyond about this much no longer moves the constraints (see _Program).
 _SATURATION = 10.0
 # Each solve keeps every point within this many length units (the input's t_f times the
@@ -209,7 +206,7 @@ def _layout(mission: Mission, tour: Tour) -> _Layout:
     points = np.asarray(tour.points, dtype=float)
     last = len(points) - (vehicle.end is not None and len(points) > 1)
     served = [mission.target_index[t] for t in tour.target_ids]
-    runs = _loiter_runs(points[:last], mission.positions[served]) if served else []
+    runs = loiter_runs(points[:last], mission.positions[served]) if served else []
     if vehicle.turn_radius <= 0:
         turning, loiters, i = [], [], 1
         for first, final, loiter in runs + [(last, last, None)]:
@@ -240,38 +237,6 @@ def _layout(mission: Mission, tour: Tour) -> _Layout:
     turning.extend(chosen)
     loiters.extend([None] * len(chosen))
     return _Layout(np.array(turning, dtype=float).reshape(-1, 2), loiters)
-
-
-def _loiter_runs(points: np.ndarray, centres: np.ndarray
-                 ) -> list[tuple[int, int, tuple[np.ndarray, float, float]]]:
-    """Loiter circles in a polyline: (first vertex, last vertex, (centre, radius, sweep)) for
-    each run of at least _LOITER_RUN vertices equidistant from a served target's centre with
-    equal steps, in path order (vertex 0, the start, is never part of one)."""
-    runs = []
-    i = 1
-    distances = np.hypot(points[:, None, 0] - centres[None, :, 0],
-                         points[:, None, 1] - centres[None, :, 1])
-    steps = np.r_[segment_lengths(points), np.nan]
-    while i < len(points):
-        found = None
-        for c in range(len(centres)):
-            radius = distances[i, c]
-            j = i
-            while (j + 1 < len(points) and abs(distances[j + 1, c] - radius) <= 1e-9 * radius
-                   and abs(steps[j] - steps[i]) <= 1e-6 * steps[i]):
-                j += 1
-            if j - i + 1 >= _LOITER_RUN and radius > 0:
-                found = (c, j)
-                break
-        if found is None:
-            i += 1
-            continue
-        c, j = found
-        angles = np.arctan2(points[i:j + 1, 1] - centres[c, 1], points[i:j + 1, 0] - centres[c, 0])
-        turns = (np.diff(angles) + math.pi) % (2 * math.pi) - math.pi
-        runs.append((i, j, (centres[c].copy(), float(distances[i, c]), float(turns.sum()))))
-        i = j + 1
-    return runs
 
 
 def _assign(vertices: np.ndarray, targets: np.ndarray) -> list[np.ndarray]:

@@ -13,12 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from ..geometry.polyline import segment_lengths
 from ..tours import Plan
+from .autopilot import DEFAULT_ALTITUDE, NOT_GEOLOCATED, check_altitude, write_autopilot
 from .folders import atomic_directory
 
 __all__ = ["atomic_directory", "waypoints_csv", "plan_json", "plan_geojson", "write_plan",
-           "FORMATS", "DEFAULT_FORMATS"]
+           "FORMATS", "DEFAULT_FORMATS", "default_formats"]
 
 
 def waypoints_csv(plan: Plan) -> str:
@@ -125,25 +127,35 @@ FORMATS: dict[str, Callable[[Plan, Path], None]] = {
     "json": _write_json,
     "geojson": _write_geojson,
     "png": _write_picture,
+    "autopilot": write_autopilot,  # <vehicle>.plan and <vehicle>.waypoints
 }
 DEFAULT_FORMATS = ("csv", "json", "geojson", "png")
 
 
-def write_plan(plan: Plan, out_dir: str | Path, *, formats: Iterable[str] = DEFAULT_FORMATS,
-               picture: bool = True,
+def default_formats(plan: Plan) -> tuple[str, ...]:
+    """DEFAULT_FORMATS, with the autopilot missions when the mission is geolocated."""
+    return DEFAULT_FORMATS + (("autopilot",) if plan.mission.frame is not None else ())
+
+
+def write_plan(plan: Plan, out_dir: str | Path, *, formats: Iterable[str] | None = None,
+               picture: bool = True, altitude: float = DEFAULT_ALTITUDE,
                extra: dict[str, Callable[[Path], None]] | None = None) -> Path:
     """Write a plan's files into out_dir, atomically: one file set per name in `formats`
-    (keys of `FORMATS`); `picture=False` drops plan.png. `extra` maps file names to writers
-    for further files (e.g. a comparison picture)."""
-    chosen = list(dict.fromkeys(formats))
+    (keys of `FORMATS`; default `default_formats(plan)`); `picture=False` drops plan.png.
+    `altitude` is the autopilot missions' height above home, metres. `extra` maps file names
+    to writers for further files (e.g. a comparison picture)."""
+    chosen = list(dict.fromkeys(default_formats(plan) if formats is None else formats))
     unknown = [name for name in chosen if name not in FORMATS]
     if unknown:
         raise ValueError(f"unknown output format(s) {unknown}; known: {sorted(FORMATS)}")
     if not picture:
         chosen = [name for name in chosen if name != "png"]
+    if "autopilot" in chosen and plan.mission.frame is None:
+        raise InputError(NOT_GEOLOCATED)
+    settings = {"autopilot": {"altitude": check_altitude(altitude)}}
     with atomic_directory(out_dir) as staging:
         for name in chosen:
-            FORMATS[name](plan, staging)
+            FORMATS[name](plan, staging, **settings.get(name, {}))
         for name, writer in (extra or {}).items():
             writer(staging / name)
     return Path(out_dir)

@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import InfeasibleError, InputError, SolverError, TourplanError
-from ..mission import Sensor
+from ..mission import Mission, Sensor
 from .summary import plan_summary, verification_table
 
 __all__ = ["main", "EXIT_OK", "EXIT_INPUT", "EXIT_INFEASIBLE", "EXIT_UNSATISFIED"]
@@ -84,6 +84,36 @@ def _positive_float(text: str) -> float:
     return value
 
 
+# --- autopilot missions (issue 17) ---
+def _altitude_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--altitude", type=float, default=None, metavar="M",
+                        help="height of the autopilot missions above home, metres (default "
+                        "50); they are written for a geolocated mission")
+
+
+def _checked_altitude(args: argparse.Namespace) -> float:
+    """--altitude, refused before any work when it is not a height > 0."""
+    from ..io.autopilot import DEFAULT_ALTITUDE, check_altitude
+
+    return DEFAULT_ALTITUDE if args.altitude is None else check_altitude(args.altitude)
+
+
+def _check_geolocated(args: argparse.Namespace, mission: Mission) -> None:
+    """An altitude asks for autopilot missions, which need the mission's place on the Earth."""
+    from ..io.autopilot import NOT_GEOLOCATED
+
+    if args.altitude is not None and mission.frame is None:
+        raise InputError(NOT_GEOLOCATED)
+
+
+def _written(args: argparse.Namespace, mission: Mission) -> str:
+    """The line naming the files a plan or baseline wrote."""
+    return (f"wrote {args.out}/waypoints.csv, plan.json, plan.geojson"
+            + ("" if args.no_picture else ", plan.png")
+            + ("" if mission.frame is None else ", <vehicle>.plan and <vehicle>.waypoints"))
+# --- end autopilot missions ---
+
+
 def _plan_command(args: argparse.Namespace) -> int:
     from contextlib import nullcontext
 
@@ -92,7 +122,9 @@ def _plan_command(args: argparse.Namespace) -> int:
     from .progress import PlanProgress
 
     _check_output_folder(args.out)
+    altitude = _checked_altitude(args)
     mission = read_mission(args.targets, args.vehicles, args.sensor)
+    _check_geolocated(args, mission)
     params = PlannerParams(time_limit=args.time_limit, iterations=args.iterations,
                            seed=args.seed, loiter_radius=args.loiter_radius,
                            keep_best_on_interrupt=args.keep_best)
@@ -107,11 +139,10 @@ def _plan_command(args: argparse.Namespace) -> int:
               file=sys.stderr)
     if not result.ok:  # the planner only returns verified plans; never write one that is not
         raise SolverError("internal: the plan did not verify; nothing was written")
-    write_plan(result, args.out, picture=not args.no_picture)
+    write_plan(result, args.out, picture=not args.no_picture, altitude=altitude)
     if not args.quiet:
         print(plan_summary(result))
-        print(f"wrote {args.out}/waypoints.csv, plan.json, plan.geojson"
-              + ("" if args.no_picture else ", plan.png"))
+        print(_written(args, mission))
     return EXIT_INTERRUPTED if result.solver.interrupted else EXIT_OK
 
 
@@ -221,14 +252,16 @@ def _baseline_command(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     _check_output_folder(args.out)
+    altitude = _checked_altitude(args)
     mission = read_mission(args.targets, args.vehicles, args.sensor)
+    _check_geolocated(args, mission)
     _baseline_params(args, time_limit=args.time_limit)  # bad settings stop here, before work
     initial = None if args.cold else warm_start_plan(
         mission, time_limit=args.planner_time_limit, iterations=args.planner_iterations,
         seed=args.seed)
     params = _baseline_params(args, time_limit=_left_of(args.time_limit, started))
     result = solve_baseline(mission, params=params, initial=initial)
-    write_plan(result, args.out, picture=not args.no_picture)
+    write_plan(result, args.out, picture=not args.no_picture, altitude=altitude)
     stats = result.solver
     if not args.quiet:
         print(plan_summary(result))
@@ -238,8 +271,7 @@ def _baseline_command(args: argparse.Namespace) -> int:
                      for start in stats.starts]))
         print(f"best start: {stats.winner}; N = {stats.final_nodes}; "
               f"wall time {stats.wall_s:.3g} s")
-        print(f"wrote {args.out}/waypoints.csv, plan.json, plan.geojson"
-              + ("" if args.no_picture else ", plan.png"))
+        print(_written(args, mission))
     if stats.warm_start_kept:
         print("tourplan: the reference did not improve on the planner (its warm start is "
               "returned)", file=sys.stderr)
@@ -351,6 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
                              help="on Ctrl-C, write the best verified plan found so far (if "
                              "there is one) instead of nothing")
     plan_parser.add_argument("--no-picture", action="store_true", help="skip plan.png")
+    _altitude_argument(plan_parser)
     plan_parser.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     plan_parser.set_defaults(run=_plan_command)
 
@@ -417,6 +450,7 @@ def build_parser() -> argparse.ArgumentParser:
     baseline_parser.add_argument("--cold", action="store_true",
                                  help="cold starts only (no warm start from the planner)")
     baseline_parser.add_argument("-q", "--quiet", action="store_true", help="no summary")
+    _altitude_argument(baseline_parser)
     baseline_parser.set_defaults(run=_baseline_command)
     compare_parser = commands.add_parser(
         "compare", help="planner and baseline side by side: t_f, satisfaction, wall time")

@@ -10,13 +10,17 @@ import os
 import sys
 import traceback
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .. import __version__
 from ..errors import InfeasibleError, InputError, SolverError, TourplanError
-from ..mission import Sensor
+from ..mission import Mission, Sensor
 from .summary import plan_summary, verification_table
+
+if TYPE_CHECKING:
+    from ..tours import Plan
 
 __all__ = ["main", "EXIT_OK", "EXIT_INPUT", "EXIT_INFEASIBLE", "EXIT_UNSATISFIED"]
 
@@ -121,7 +125,8 @@ def _positive_float(text: str) -> float:
     return value
 
 
-# --- report (issue 17): --report adds plan.html; the page is built in tourplan.io.report ---
+# --- outputs (issue 17): --report adds plan.html (tourplan.io.report); --altitude sets the
+# autopilot missions' height (tourplan.io.autopilot), written for a geolocated mission ---
 def _report_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--report", action="store_true",
                         help="also write plan.html: an offline, self-contained page with the "
@@ -129,11 +134,40 @@ def _report_argument(parser: argparse.ArgumentParser) -> None:
                         "solver's record")
 
 
-def _formats(args: argparse.Namespace) -> list[str]:
-    from ..io.writers import DEFAULT_FORMATS
+def _altitude_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--altitude", type=float, default=None, metavar="M",
+                        help="height of the autopilot missions above home, metres (default "
+                        "50); they are written for a geolocated mission")
 
-    return [*DEFAULT_FORMATS, *(["html"] if args.report else [])]
-# --- end report ---
+
+def _checked_altitude(args: argparse.Namespace) -> float:
+    """--altitude, refused before any work when it is not a height > 0."""
+    from ..io.autopilot import DEFAULT_ALTITUDE, check_altitude
+
+    return DEFAULT_ALTITUDE if args.altitude is None else check_altitude(args.altitude)
+
+
+def _check_geolocated(args: argparse.Namespace, mission: Mission) -> None:
+    """An altitude asks for autopilot missions, which need the mission's place on the Earth."""
+    from ..io.autopilot import NOT_GEOLOCATED
+
+    if args.altitude is not None and mission.frame is None:
+        raise InputError(NOT_GEOLOCATED)
+
+
+def _formats(args: argparse.Namespace, plan: Plan) -> list[str]:
+    from ..io.writers import default_formats
+
+    return [*default_formats(plan), *(["html"] if args.report else [])]
+
+
+def _written(args: argparse.Namespace, mission: Mission) -> str:
+    """The line naming the files a plan or baseline wrote."""
+    return (f"wrote {args.out}/waypoints.csv, plan.json, plan.geojson"
+            + ("" if args.no_picture else ", plan.png")
+            + (", plan.html" if args.report else "")
+            + ("" if mission.frame is None else ", <vehicle>.plan and <vehicle>.waypoints"))
+# --- end outputs ---
 
 
 def _plan_command(args: argparse.Namespace) -> int:
@@ -144,7 +178,9 @@ def _plan_command(args: argparse.Namespace) -> int:
     from .progress import PlanProgress
 
     _check_output_folder(args.out)
+    altitude = _checked_altitude(args)
     mission = _read_mission(args)
+    _check_geolocated(args, mission)
     params = PlannerParams(time_limit=args.time_limit, iterations=args.iterations,
                            seed=args.seed, loiter_radius=args.loiter_radius,
                            keep_best_on_interrupt=args.keep_best)
@@ -159,11 +195,11 @@ def _plan_command(args: argparse.Namespace) -> int:
               file=sys.stderr)
     if not result.ok:  # the planner only returns verified plans; never write one that is not
         raise SolverError("internal: the plan did not verify; nothing was written")
-    write_plan(result, args.out, formats=_formats(args), picture=not args.no_picture)
+    write_plan(result, args.out, formats=_formats(args, result), picture=not args.no_picture,
+               altitude=altitude)
     if not args.quiet:
         print(plan_summary(result))
-        print(f"wrote {args.out}/waypoints.csv, plan.json, plan.geojson"
-              + ("" if args.no_picture else ", plan.png") + (", plan.html" if args.report else ""))
+        print(_written(args, mission))
     return EXIT_INTERRUPTED if result.solver.interrupted else EXIT_OK
 
 
@@ -273,14 +309,17 @@ def _baseline_command(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     _check_output_folder(args.out)
+    altitude = _checked_altitude(args)
     mission = _read_mission(args)
+    _check_geolocated(args, mission)
     _baseline_params(args, time_limit=args.time_limit)  # bad settings stop here, before work
     initial = None if args.cold else warm_start_plan(
         mission, time_limit=args.planner_time_limit, iterations=args.planner_iterations,
         seed=args.seed)
     params = _baseline_params(args, time_limit=_left_of(args.time_limit, started))
     result = solve_baseline(mission, params=params, initial=initial)
-    write_plan(result, args.out, formats=_formats(args), picture=not args.no_picture)
+    write_plan(result, args.out, formats=_formats(args, result), picture=not args.no_picture,
+               altitude=altitude)
     stats = result.solver
     if not args.quiet:
         print(plan_summary(result))
@@ -290,8 +329,7 @@ def _baseline_command(args: argparse.Namespace) -> int:
                      for start in stats.starts]))
         print(f"best start: {stats.winner}; N = {stats.final_nodes}; "
               f"wall time {stats.wall_s:.3g} s")
-        print(f"wrote {args.out}/waypoints.csv, plan.json, plan.geojson"
-              + ("" if args.no_picture else ", plan.png") + (", plan.html" if args.report else ""))
+        print(_written(args, mission))
     if stats.warm_start_kept:
         print("tourplan: the reference did not improve on the planner (its warm start is "
               "returned)", file=sys.stderr)
@@ -408,6 +446,7 @@ def build_parser() -> argparse.ArgumentParser:
                              "there is one) instead of nothing")
     plan_parser.add_argument("--no-picture", action="store_true", help="skip plan.png")
     _report_argument(plan_parser)
+    _altitude_argument(plan_parser)
     plan_parser.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     plan_parser.set_defaults(run=_plan_command)
 
@@ -475,6 +514,7 @@ def build_parser() -> argparse.ArgumentParser:
                                  help="cold starts only (no warm start from the planner)")
     baseline_parser.add_argument("-q", "--quiet", action="store_true", help="no summary")
     _report_argument(baseline_parser)
+    _altitude_argument(baseline_parser)
     baseline_parser.set_defaults(run=_baseline_command)
     compare_parser = commands.add_parser(
         "compare", help="planner and baseline side by side: t_f, satisfaction, wall time")

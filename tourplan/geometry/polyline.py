@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 __all__ = ["CHORD_TOLERANCE", "CHORD_ANGLE", "path_length", "segment_lengths", "circle_arc",
-           "drop_repeats"]
+           "drop_repeats", "LOITER_RUN", "loiter_runs"]
 
 
 def segment_lengths(points: np.ndarray) -> np.ndarray:
@@ -41,3 +41,51 @@ def drop_repeats(points: np.ndarray) -> np.ndarray:
         return points
     keep = np.r_[True, segment_lengths(points) > 0]
     return points[keep]
+
+
+# Runs of this many polyline vertices on one circle, with equal steps, from a target, are a
+# loiter circle (the planner samples circles by `circle_arc`).
+LOITER_RUN = 3
+
+
+def loiter_runs(points: np.ndarray, centres: np.ndarray
+                ) -> list[tuple[int, int, tuple[np.ndarray, float, float], int]]:
+    """Loiter circles in a polyline: (first vertex, last vertex, (centre, radius, sweep),
+    target) for each run of at least LOITER_RUN vertices on one circle with equal steps that
+    starts at a served target (the planner's loiters start on the target they pass over), in
+    path order (vertex 0, the start, is never part of one); target indexes `centres`."""
+    points = np.asarray(points, dtype=float)
+    runs = []
+    steps = np.r_[segment_lengths(points), np.nan]
+    near = 1e-9 * max(1.0, float(np.abs(points).max()))
+    i = 1
+    while i + LOITER_RUN - 1 < len(points):
+        at = np.flatnonzero(np.hypot(*(centres - points[i]).T) <= near)
+        centre = _circumcentre(*points[i:i + 3]) if at.size else None
+        if centre is None:
+            i += 1
+            continue
+        radius = float(np.hypot(*(points[i] - centre)))
+        j = i
+        while (j + 1 < len(points)
+               and abs(np.hypot(*(points[j + 1] - centre)) - radius) <= 1e-7 * radius
+               and abs(steps[j] - steps[i]) <= 1e-6 * steps[i]):
+            j += 1
+        if j - i + 1 < LOITER_RUN:
+            i += 1
+            continue
+        angles = np.arctan2(points[i:j + 1, 1] - centre[1], points[i:j + 1, 0] - centre[0])
+        turns = (np.diff(angles) + math.pi) % (2 * math.pi) - math.pi
+        runs.append((i, j, (centre, radius, float(turns.sum())), int(at[0])))
+        i = j + 1
+    return runs
+
+
+def _circumcentre(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray | None:
+    """The centre of the circle through three points (None when they are collinear)."""
+    ab, ac = b - a, c - a
+    cross = 2.0 * (ab[0] * ac[1] - ab[1] * ac[0])
+    if abs(cross) <= 1e-12 * float(np.dot(ab, ab) + np.dot(ac, ac)):
+        return None
+    ab2, ac2 = float(np.dot(ab, ab)), float(np.dot(ac, ac))
+    return a + np.array([ac[1] * ab2 - ab[1] * ac2, ab[0] * ac2 - ac[0] * ab2]) / cross

@@ -33,7 +33,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from ..geometry import circle_arc, pass_radii, path_length, segment_lengths, tour_path
+from ..geometry import circle_arc, loiter_runs, pass_radii, path_length, tour_path
 from ..mission import Mission
 from ..nlp import ca, regularisation, straight_information
 from ..sensing import segment_integrals
@@ -66,9 +66,6 @@ _LEG_SMOOTHING = 1e-5
 _PAIR_REACH = 6.0
 _PAIR_FLOOR = 1e-6
 _ALL_PAIRS = 20_000
-# Runs of this many polyline vertices equidistant from a target, with equal steps, are a
-# loiter circle (the planner samples circles by `refine.circle_arc`).
-_LOITER_RUN = 3
 # Collected / required beyond about this much no longer moves the constraints (see _Program).
 _SATURATION = 10.0
 # Each solve keeps every point within this many length units (the input's t_f times the
@@ -211,7 +208,7 @@ def _layout(mission: Mission, tour: Tour) -> _Layout:
     points = np.asarray(tour.points, dtype=float)
     last = len(points) - (vehicle.end is not None and len(points) > 1)
     served = [mission.target_index[t] for t in tour.target_ids]
-    runs = _loiter_runs(points[:last], mission.positions[served]) if served else []
+    runs = loiter_runs(points[:last], mission.positions[served]) if served else []
     if vehicle.turn_radius <= 0:
         turning, loiters, i = [], [], 1
         for first, final, loiter, _ in runs + [(last, last, None, None)]:
@@ -242,48 +239,6 @@ def _layout(mission: Mission, tour: Tour) -> _Layout:
     turning.extend(chosen)
     loiters.extend([None] * len(chosen))
     return _Layout(np.array(turning, dtype=float).reshape(-1, 2), loiters)
-
-
-def _loiter_runs(points: np.ndarray, centres: np.ndarray
-                 ) -> list[tuple[int, int, tuple[np.ndarray, float, float], int]]:
-    """Loiter circles in a polyline: (first vertex, last vertex, (centre, radius, sweep),
-    target) for each run of at least _LOITER_RUN vertices on one circle with equal steps that
-    starts at a served target (the planner's loiters start on the target they pass over), in
-    path order (vertex 0, the start, is never part of one); target indexes `centres`."""
-    runs = []
-    steps = np.r_[segment_lengths(points), np.nan]
-    near = 1e-9 * max(1.0, float(np.abs(points).max()))
-    i = 1
-    while i + _LOITER_RUN - 1 < len(points):
-        at = np.flatnonzero(np.hypot(*(centres - points[i]).T) <= near)
-        centre = _circumcentre(*points[i:i + 3]) if at.size else None
-        if centre is None:
-            i += 1
-            continue
-        radius = float(np.hypot(*(points[i] - centre)))
-        j = i
-        while (j + 1 < len(points)
-               and abs(np.hypot(*(points[j + 1] - centre)) - radius) <= 1e-7 * radius
-               and abs(steps[j] - steps[i]) <= 1e-6 * steps[i]):
-            j += 1
-        if j - i + 1 < _LOITER_RUN:
-            i += 1
-            continue
-        angles = np.arctan2(points[i:j + 1, 1] - centre[1], points[i:j + 1, 0] - centre[0])
-        turns = (np.diff(angles) + math.pi) % (2 * math.pi) - math.pi
-        runs.append((i, j, (centre, radius, float(turns.sum())), int(at[0])))
-        i = j + 1
-    return runs
-
-
-def _circumcentre(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray | None:
-    """The centre of the circle through three points (None when they are collinear)."""
-    ab, ac = b - a, c - a
-    cross = 2.0 * (ab[0] * ac[1] - ab[1] * ac[0])
-    if abs(cross) <= 1e-12 * float(np.dot(ab, ab) + np.dot(ac, ac)):
-        return None
-    ab2, ac2 = float(np.dot(ab, ab)), float(np.dot(ac, ac))
-    return a + np.array([ac[1] * ab2 - ab[1] * ac2, ab[0] * ac2 - ac[0] * ab2]) / cross
 
 
 def _assign(vertices: np.ndarray, targets: np.ndarray) -> list[np.ndarray]:

@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/tourplan plan data/auv_mines/targets.csv --vehicles data/auv_mines/vehicles.csv --out demo-plan
+	$(BIN)/tourplan plan data/auv_mines_geo/targets.csv --vehicles data/auv_mines_geo/vehicles.csv --out demo-plan --report
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -33,6 +33,8 @@ TARGETS = {
                "at 200; spread over seeds <= 2 % in every family",
     "firstrun": "a first run's t_f (empty numba cache) within the warm runs' run-to-run range; "
                 "compile time reported",
+    "verify": "verify alone grows at most as n^1.2 at fixed density, verdicts those of the "
+              "dense integrator",
 }
 
 TITLES = {
@@ -43,6 +45,7 @@ TITLES = {
     "scaling": "e. Scaling (plan + verify, verify alone)",
     "regimes": "f. Plan quality in every regime (seeded families generated here)",
     "firstrun": "g. First run vs. warm run (compiled kernels outside the time limit)",
+    "verify": "h. Verification at scale (near field exact, far field bounded)",
 }
 
 
@@ -129,6 +132,13 @@ def summary(key: str, rows: list[dict]) -> dict:
         if plain:
             out.update(ortools_mean_gap_pct=statistics.fmean(plain),
                        ortools_max_gap_pct=max(plain))
+    if base == "verify" and rows:
+        sizes = [r for r in rows if r.get("verify_s") is not None]
+        if sizes:
+            largest = max(sizes, key=lambda r: r["size"])
+            out["highlights"] = (f"{largest['size']:,} targets verified in "
+                                 f"{largest['verify_s']:.1f} s (cpu {largest['verify_cpu_s']:.1f} "
+                                 f"s), peak {largest['peak_rss_mb']:.0f} MB")
     if base == "firstrun" and rows:
         done = [r for r in rows if "error" not in r]
         out["highlights"] = "; ".join(
@@ -260,6 +270,8 @@ def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = Non
             lines += _regimes_table(suite) + [""]
         elif key == "firstrun":
             lines += _first_run_table(suite) + [""]
+        elif key == "verify":
+            lines += _verify_table(suite, suites.get("verify_dense")) + [""]
         for other in sorted(k for k in suites if k.startswith(key + "@")):
             lines += _before_after(key, other, suites)
     # Sections that other tools keep in the same file, between <!-- name:start/end --> marks.
@@ -321,6 +333,27 @@ def _control_table(suite: dict) -> list[str]:
     body.append(["**median**", "", "", "", "", "", "", "", s.get("median_tf_ratio"),
                  s.get("median_wall_ratio"), "", s.get("median_polish_gain_pct")])
     return _table(header, body)
+
+
+def _verify_table(suite: dict, dense: dict | None) -> list[str]:
+    """Sparse verification per size (and the dense integrator's time where it was run)."""
+    dense_s = {(r["family"], r["size"]): r["verify_s"] for r in (dense or {}).get("rows", [])
+               if r.get("method") == "dense" and r.get("verify_s") is not None}
+    header = ["family", "targets", "vehicles", "segments", "verify s", "cpu s", "peak RSS MB",
+              "max far bound / required", "dense verify s"]
+    body = [[r["family"], r["size"], r["vehicles"], r.get("segments"), r.get("verify_s"),
+             r.get("verify_cpu_s"), r.get("peak_rss_mb"), r.get("far_bound_relative_max"),
+             dense_s.get((r["family"], r["size"]))] for r in suite["rows"]]
+    lines = _table(header, body)
+    exponents = suite["settings"].get("growth_exponents", {})
+    if exponents:
+        lines += ["", "Fitted growth (log-log, time against targets): " + "; ".join(
+            f"{name} n^{value:.2f}" for name, value in exponents.items()) + "."]
+    if dense:
+        env = dense["environment"]
+        lines += ["", f"*Dense integrator measured at {env.get('commit')} on {env['date']} "
+                  f"(load average {env.get('load_average_at_start')}).*"]
+    return lines
 
 
 def _first_run_table(suite: dict) -> list[str]:

@@ -127,3 +127,17 @@ def test_first_run_suite_smoke():
     assert row["all_verified"] and len(row["cold_tf"]) == len(row["warm_tf"]) == 1
     assert row["cold_kernels_s"][0] > 0 and row["warm_kernels_s"][0] > 0
     assert "NUMBA_CACHE_DIR" in settings["runs"]
+
+
+def test_verify_suite_smoke():
+    """Verify alone on one small size, sparse (forced past its dense threshold by the size)
+    and dense, each in its own process: times, peak memory and the same verdicts."""
+    from benchmarks.verify_scaling import run_verify_scaling
+
+    rows, settings = run_verify_scaling(sizes=[(1500, 2)], dense=True, report=lambda _: None)
+    sparse = [r for r in rows if r["method"] == "sparse"]
+    dense = [r for r in rows if r["method"] == "dense"]
+    assert sparse and dense
+    for a, b in zip(sparse, dense, strict=True):
+        assert a["verify_s"] > 0 and a["peak_rss_mb"] > 0
+        assert a["satisfied"] == b["satisfied"]

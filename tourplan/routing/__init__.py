@@ -15,10 +15,11 @@ min-max improvement), `search` (one problem as a whole), `decompose` (large flee
 from .close_enough import CloseEnoughStats, CloseEnoughTour, solve_close_enough
 from .decompose import DECOMPOSE_ABOVE
 from .exact import EXACT_MAX_VISITS, exact_routes
+from .point_costs import PointCosts
 from .problem import OrToolsStats, Routes, RoutingProblem, RoutingStats, route_times
 from .ruin_recreate import improve_min_max
 from .solve import solve_routing
 
-__all__ = ["EXACT_MAX_VISITS", "DECOMPOSE_ABOVE", "RoutingProblem", "Routes", "RoutingStats",
-           "OrToolsStats", "solve_routing", "route_times", "exact_routes", "improve_min_max",
-           "CloseEnoughTour", "CloseEnoughStats", "solve_close_enough"]
+__all__ = ["EXACT_MAX_VISITS", "DECOMPOSE_ABOVE", "PointCosts", "RoutingProblem", "Routes",
+           "RoutingStats", "OrToolsStats", "solve_routing", "route_times", "exact_routes",
+           "improve_min_max", "CloseEnoughTour", "CloseEnoughStats", "solve_close_enough"]

@@ -62,11 +62,11 @@ def decomposed_routes(problem: RoutingProblem, *, stop: Stop, seed: int = 0) -> 
 
 def _route_alone(problem: RoutingProblem, visits: np.ndarray, vehicle: int, end: int | None,
                  speed: float, *, stop: Stop, seed: int, improve: bool) -> np.ndarray:
-    """One vehicle's route over some visits, on the sub-matrix of just those nodes (OR-Tools
+    """One vehicle's route over some visits, on the costs among just those nodes (OR-Tools
     is much slower with thousands of optional nodes); returns the visits in order."""
     nodes = np.r_[visits, problem.starts[vehicle], [] if end is None else [end]].astype(int)
     service = None if problem.service is None else problem.service[nodes]
-    sub = RoutingProblem(problem.distances[np.ix_(nodes, nodes)], tuple(range(len(visits))),
+    sub = RoutingProblem(problem.sub_distances(nodes), tuple(range(len(visits))),
                          (len(visits),), (None if end is None else len(visits) + 1,), (speed,),
                          service)
     routes = search_routes(sub, stop=stop, seed=seed, improve=improve)

@@ -5,17 +5,21 @@ A route is a path over local indices 0..L-1 whose first and last entries stay pu
 end; a closed tour's depot appears as two local nodes at distance 0). 2-opt and Or-opt moves
 are looked up through K-nearest-neighbour lists, with a work stack of "dirty" nodes
 (don't-look bits). The random numbers come from an explicit xorshift state, so a seed gives
-one result. Routes too long for a dense local matrix get dense numpy passes instead.
+one result. On a dense matrix, routes too long for a dense local matrix get dense numpy passes
+instead; on `PointCosts` the compiled search computes each cost from the coordinates, its
+neighbour lists come from a KD-tree, and a route of any length is searched in O(L) memory.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
 from numba import njit
 
 from ..stop import Stop
+from .point_costs import PointCosts
 from .problem import NodePaths
 
 __all__ = ["seed_state", "random_below", "route_search", "optimise_route", "improve_route",
@@ -146,7 +150,21 @@ def _move_segment(path: np.ndarray, pos: np.ndarray, i: int, s: int, e: int,
 
 
 @njit(cache=True)
-def _local_search(d: np.ndarray, neigh: np.ndarray, path: np.ndarray, pos: np.ndarray,
+def _cost(costs: tuple, a: int, b: int) -> float:
+    """Entry (a, b) of the route's costs (d, xy, off): the dense matrix d, or where d is
+    empty, max(0, |xy_a - xy_b| - off_a - off_b) (an infinite offset: the virtual free end,
+    at distance 0 from everything)."""
+    d, xy, off = costs
+    if d.shape[0] > 0:
+        return d[a, b]
+    if a == b:
+        return 0.0
+    gap = math.sqrt((xy[a, 0] - xy[b, 0]) ** 2 + (xy[a, 1] - xy[b, 1]) ** 2)
+    return max(0.0, gap - off[a] - off[b])
+
+
+@njit(cache=True)
+def _local_search(costs: tuple, neigh: np.ndarray, path: np.ndarray, pos: np.ndarray,
                   stack: np.ndarray, flags: np.ndarray, top: int) -> None:
     """2-opt (both directions) and Or-opt (runs of 1-3, either way round) until no move
     on a dirty node shortens the path; a moved edge's ends become dirty again."""
@@ -163,17 +181,17 @@ def _local_search(d: np.ndarray, neigh: np.ndarray, path: np.ndarray, pos: np.nd
         # 2-opt with a's successor edge: new edges (a, c) and (b, succ c).
         if i < size - 1:
             b = path[i + 1]
-            dab = d[a, b]
+            dab = _cost(costs, a, b)
             for k in range(width):
                 c = neigh[a, k]
-                dac = d[a, c]
+                dac = _cost(costs, a, c)
                 if dac >= dab - eps:
                     break
                 j = pos[c]
                 if j >= size - 1 or j == i or j == i + 1 or j + 1 == i:
                     continue
                 cn = path[j + 1]
-                if dac + d[b, cn] - dab - d[c, cn] < -eps:
+                if dac + _cost(costs, b, cn) - dab - _cost(costs, c, cn) < -eps:
                     if i < j:
                         _reverse(path, pos, i + 1, j)
                     else:
@@ -185,17 +203,17 @@ def _local_search(d: np.ndarray, neigh: np.ndarray, path: np.ndarray, pos: np.nd
         # 2-opt with a's predecessor edge: new edges (a, c) and (b, pred c).
         if not moved and i > 0:
             b = path[i - 1]
-            dab = d[a, b]
+            dab = _cost(costs, a, b)
             for k in range(width):
                 c = neigh[a, k]
-                dac = d[a, c]
+                dac = _cost(costs, a, c)
                 if dac >= dab - eps:
                     break
                 j = pos[c]
                 if j <= 0 or j == i or j == i - 1 or j - 1 == i:
                     continue
                 cp = path[j - 1]
-                if dac + d[b, cp] - dab - d[c, cp] < -eps:
+                if dac + _cost(costs, b, cp) - dab - _cost(costs, c, cp) < -eps:
                     if j > i:
                         _reverse(path, pos, i, j - 1)
                     else:
@@ -211,7 +229,8 @@ def _local_search(d: np.ndarray, neigh: np.ndarray, path: np.ndarray, pos: np.nd
                     break
                 first, last = path[i], path[i + s - 1]
                 prev, nxt = path[i - 1], path[i + s]
-                removal = d[prev, first] + d[last, nxt] - d[prev, nxt]
+                removal = (_cost(costs, prev, first) + _cost(costs, last, nxt)
+                           - _cost(costs, prev, nxt))
                 if removal <= eps:
                     continue
                 best, best_e, best_rev = eps, -1, False
@@ -219,7 +238,7 @@ def _local_search(d: np.ndarray, neigh: np.ndarray, path: np.ndarray, pos: np.nd
                     end = first if side == 0 else last
                     for k in range(width):
                         c = neigh[end, k]
-                        if d[end, c] >= removal:
+                        if _cost(costs, end, c) >= removal:
                             break
                         j = pos[c]
                         if i <= j <= i + s - 1:
@@ -228,9 +247,9 @@ def _local_search(d: np.ndarray, neigh: np.ndarray, path: np.ndarray, pos: np.nd
                             if e < 0 or e >= size - 1 or (i - 1 <= e <= i + s - 1):
                                 continue
                             u, v = path[e], path[e + 1]
-                            base = d[u, v]
-                            forward = d[u, first] + d[last, v] - base
-                            backward = d[u, last] + d[first, v] - base
+                            base = _cost(costs, u, v)
+                            forward = _cost(costs, u, first) + _cost(costs, last, v) - base
+                            backward = _cost(costs, u, last) + _cost(costs, first, v) - base
                             if removal - forward > best:
                                 best, best_e, best_rev = removal - forward, e, False
                             if removal - backward > best:
@@ -247,10 +266,10 @@ def _local_search(d: np.ndarray, neigh: np.ndarray, path: np.ndarray, pos: np.nd
 
 
 @njit(cache=True)
-def _path_length(d: np.ndarray, path: np.ndarray) -> float:
+def _path_length(costs: tuple, path: np.ndarray) -> float:
     total = 0.0
     for t in range(path.shape[0] - 1):
-        total += d[path[t], path[t + 1]]
+        total += _cost(costs, path[t], path[t + 1])
     return total
 
 
@@ -283,7 +302,7 @@ def _double_bridge(path: np.ndarray, pos: np.ndarray, state: np.ndarray, window:
 
 
 @njit(cache=True)
-def _iterated_local_search(d: np.ndarray, neigh: np.ndarray, path: np.ndarray,
+def _iterated_local_search(costs: tuple, neigh: np.ndarray, path: np.ndarray,
                            kicks: int, stall_limit: int, state: np.ndarray) -> tuple[float, int]:
     """Local search, then `kicks` rounds of: a double bridge, local search from the dirty
     ends, keep the result unless it is longer. Stops early after `stall_limit` rounds
@@ -297,8 +316,8 @@ def _iterated_local_search(d: np.ndarray, neigh: np.ndarray, path: np.ndarray,
     top = 0
     for t in range(size):
         top = _push(stack, flags, top, path[t])
-    _local_search(d, neigh, path, pos, stack, flags, top)
-    current = _path_length(d, path)
+    _local_search(costs, neigh, path, pos, stack, flags, top)
+    current = _path_length(costs, path)
     if size < 8:
         return current, 0
     backup = path.copy()
@@ -314,8 +333,8 @@ def _iterated_local_search(d: np.ndarray, neigh: np.ndarray, path: np.ndarray,
         top = 0
         for t in (p1, p1 + 1, p2, p2 + 1, p3, p3 + 1, p1 + p3 - p2, p1 + p3 - p2 + 1):
             top = _push(stack, flags, top, path[t])
-        _local_search(d, neigh, path, pos, stack, flags, top)
-        length = _path_length(d, path)
+        _local_search(costs, neigh, path, pos, stack, flags, top)
+        length = _path_length(costs, path)
         if length < current - 1e-9 * (1.0 + current):
             current = length
             stall = 0
@@ -354,14 +373,19 @@ def route_search(paths: NodePaths, v: int, order: Sequence[int], *, kicks: int, 
     nodes = paths.nodes(v, order)
     if len(nodes) <= 3:
         return list(order)
-    if len(nodes) > _MAX_COMPILED_ROUTE:
-        return _optimise_route_numpy(paths, v, order)
-    d = paths.d[np.ix_(nodes, nodes)]
-    masked = d + np.diag(np.full(len(nodes), np.inf))
     width = min(_NEIGHBOURS, len(nodes) - 1)
-    neigh = np.argsort(masked, axis=1, kind="stable")[:, :width].astype(np.int64)
+    if isinstance(paths.d, PointCosts):  # costs from coordinates: any length, nothing L x L
+        costs = (np.zeros((0, 0)), paths.d.points[nodes], paths.d.offsets[nodes])
+        neigh = paths.d.neighbours(nodes, width)
+    elif len(nodes) > _MAX_COMPILED_ROUTE:
+        return _optimise_route_numpy(paths, v, order)
+    else:
+        d = paths.d[np.ix_(nodes, nodes)]
+        masked = d + np.diag(np.full(len(nodes), np.inf))
+        neigh = np.argsort(masked, axis=1, kind="stable")[:, :width].astype(np.int64)
+        costs = (d, np.zeros((0, 2)), np.zeros(0))
     path = np.arange(len(nodes), dtype=np.int64)
-    _iterated_local_search(d, neigh, path, kicks, stall, state)
+    _iterated_local_search(costs, neigh, path, kicks, stall, state)
     return [int(x) for x in nodes[path[1:-1]]]
 
 

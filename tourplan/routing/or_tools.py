@@ -16,6 +16,7 @@ import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from ..stop import Stop
+from .point_costs import PointCosts
 from .problem import OrToolsStats, RoutingProblem
 
 __all__ = ["ORTOOLS_MAX_NODES", "ortools_routes"]
@@ -46,7 +47,8 @@ def ortools_routes(problem: RoutingProblem, *, stop: Stop
 
     service = problem.service if problem.service is not None else np.zeros(n)
     metres = np.zeros((size, size))
-    metres[:n, :n] = problem.distances + service[:, None]
+    metres[:n, :n] = (problem.distances.dense() if isinstance(problem.distances, PointCosts)
+                      else problem.distances) + service[:, None]
     metres[:n, n:] = service[:, None]  # into a dummy end: only the last loiter is flown
     metres[n:, :] = 0.0
     speeds = np.asarray(problem.speeds, dtype=float)

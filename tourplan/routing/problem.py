@@ -1,5 +1,6 @@
-"""What routing is asked and what it answers: the problem on a distance matrix, the routes,
-their times and the statistics of the search that found them."""
+"""What routing is asked and what it answers: the problem on a distance matrix (or on costs
+computed from coordinates, `PointCosts`, where a matrix would not fit), the routes, their times
+and the statistics of the search that found them."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
+from .point_costs import PointCosts
 
 __all__ = ["RoutingProblem", "Routes", "RoutingStats", "OrToolsStats", "route_times",
            "route_time", "NodePaths", "symmetric"]
@@ -16,13 +19,14 @@ __all__ = ["RoutingProblem", "Routes", "RoutingStats", "OrToolsStats", "route_ti
 class RoutingProblem:
     """Who must visit what, on a distance matrix.
 
-    distances: (N, N) metres, distances[i, j] from node i to node j (need not be symmetric).
+    distances: (N, N) metres, distances[i, j] from node i to node j (need not be symmetric),
+    or a `PointCosts` computing them from coordinates (symmetric; for large problems).
     visits: the nodes that must each be served once. starts: each vehicle's start node.
     ends: each vehicle's end node, or None for a free end (it stops at its last visit).
     speeds: each vehicle's speed (m/s). service: (N,) metres flown at a node (a loiter), or None.
     """
 
-    distances: np.ndarray
+    distances: np.ndarray | PointCosts
     visits: tuple[int, ...]
     starts: tuple[int, ...]
     ends: tuple[int | None, ...]
@@ -30,11 +34,13 @@ class RoutingProblem:
     service: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        distances = np.asarray(self.distances, dtype=float)
-        n = distances.shape[0]
-        if distances.shape != (n, n) or not np.isfinite(distances).all() or (distances < 0).any():
-            raise ValueError("distances must be a finite, non-negative square matrix")
-        object.__setattr__(self, "distances", distances)
+        if not isinstance(self.distances, PointCosts):  # PointCosts checks its own input
+            distances = np.asarray(self.distances, dtype=float)
+            n = distances.shape[0]
+            if (distances.shape != (n, n) or not np.isfinite(distances).all()
+                    or (distances < 0).any()):
+                raise ValueError("distances must be a finite, non-negative square matrix")
+            object.__setattr__(self, "distances", distances)
         for name in ("visits", "starts", "ends", "speeds"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
         if not len(self.starts) == len(self.ends) == len(self.speeds) >= 1:
@@ -45,6 +51,17 @@ class RoutingProblem:
     @property
     def num_vehicles(self) -> int:
         return len(self.starts)
+
+    @property
+    def sparse(self) -> bool:
+        """Whether the costs are computed from coordinates (no matrix is held)."""
+        return isinstance(self.distances, PointCosts)
+
+    def sub_distances(self, nodes: np.ndarray) -> np.ndarray | PointCosts:
+        """The costs among `nodes` only (renumbered), in the problem's own kind."""
+        if isinstance(self.distances, PointCosts):
+            return self.distances.subset(nodes)
+        return self.distances[np.ix_(nodes, nodes)]
 
 
 @dataclass(frozen=True)
@@ -112,13 +129,18 @@ def route_time(problem: RoutingProblem, v: int, order: Sequence[int]) -> float:
 class NodePaths:
     """Routes as node paths [start, visits..., end], where a free end is a virtual node with
     zero distance to and from everything, so open and closed routes are one case for the
-    searches. `d` is the distance matrix extended by that node."""
+    searches. `d` is the distance matrix extended by that node (for `PointCosts`, costs
+    with a node of infinite offset)."""
 
     def __init__(self, problem: RoutingProblem) -> None:
         n = len(problem.distances)
         self.virtual = n
-        self.d = np.zeros((n + 1, n + 1))
-        self.d[:n, :n] = problem.distances
+        self.d: np.ndarray | PointCosts
+        if isinstance(problem.distances, PointCosts):
+            self.d = problem.distances.with_virtual()
+        else:
+            self.d = np.zeros((n + 1, n + 1))
+            self.d[:n, :n] = problem.distances
         self.service = problem.service if problem.service is not None else np.zeros(n)
         self.speeds = np.asarray(problem.speeds, dtype=float)
         self.problem = problem
@@ -134,8 +156,10 @@ class NodePaths:
         return route_times(self.problem, orders)
 
 
-def symmetric(d: np.ndarray) -> bool:
+def symmetric(d: np.ndarray | PointCosts) -> bool:
     """d == d.T up to rounding, checked in row blocks (no N x N temporaries)."""
+    if isinstance(d, PointCosts):
+        return True  # by construction
     for lo in range(0, len(d), 512):
         block, mirror = d[lo:lo + 512], d[:, lo:lo + 512].T
         if not np.allclose(block, mirror):

@@ -58,8 +58,9 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
         return [order], kicks
     orders = [route_search(paths, v, o, kicks=10 * len(o), stall=1000, state=state)
               for v, o in enumerate(orders)]
-    orders, moved = _transfers(paths, orders, stop=stop)
-    search = _RuinRecreate(paths, orders, state)
+    near = _near_visits(paths) if problem.sparse else None
+    orders, moved = _transfers(paths, orders, stop=stop, near=near)
+    search = _RuinRecreate(paths, orders, state, near)
     best_orders, best_key = [list(o) for o in search.orders], _key(search.times)
     phase = stop.share(1.0)  # the threshold falls over what is left of the budget
     stall_limit = _STALL_BASE + _STALL_PER_VISIT * len(problem.visits)
@@ -74,8 +75,19 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
             stall += 1
     best_orders = [route_search(paths, v, o, kicks=20 * len(o), stall=2000, state=state)
                    for v, o in enumerate(best_orders)]
-    best_orders, more = _transfers(paths, best_orders, stop=Stop(iterations=_POLISH_MOVES))
+    best_orders, more = _transfers(paths, best_orders, stop=Stop(iterations=_POLISH_MOVES),
+                                   near=near)
     return best_orders, moved + rounds + more
+
+
+def _near_visits(paths: NodePaths) -> np.ndarray:
+    """Rows by node (of the problem's nodes): the _NEAR visits of lowest cost from that
+    visit (other rows unused), found by a KD-tree on `PointCosts`' points."""
+    visits = np.asarray(paths.problem.visits, dtype=int)
+    near = np.zeros((paths.virtual, min(_NEAR, max(1, len(visits) - 1))), dtype=int)
+    found = paths.d.neighbours(visits, near.shape[1])
+    near[visits, :found.shape[1]] = visits[found]
+    return near
 
 
 def _spent(stop: Stop) -> float:
@@ -122,15 +134,51 @@ def _best_transfer(paths: NodePaths, times: np.ndarray, orders: list[list[int]],
     return best
 
 
-def _transfers(paths: NodePaths, orders: list[list[int]], *, stop: Stop
-               ) -> tuple[list[list[int]], int]:
+def _best_near_transfer(paths: NodePaths, times: np.ndarray, orders: list[list[int]],
+                        longest: int, near: np.ndarray) -> tuple[float, int, int, int] | None:
+    """`_best_transfer` for costs from coordinates: each visit of the longest route is tried
+    only on the edges next to its `near` visits (rows indexed by node) on other routes, so a
+    move costs O(route x neighbours) cost entries, not O(route x all visits)."""
+    d, speeds = paths.d, paths.speeds
+    node_paths = [paths.nodes(v, o) for v, o in enumerate(orders)]
+    path = node_paths[longest]
+    if len(path) <= 2:
+        return None
+    inner = path[1:-1]
+    saving = (d[path[:-2], inner] + d[inner, path[2:]] - d[path[:-2], path[2:]]
+              + paths.service[inner])
+    t_without = times[longest] - saving / speeds[longest]
+    route_of = np.full(len(near), -1)
+    place = np.zeros(len(near), dtype=int)
+    for v, nodes in enumerate(node_paths):
+        route_of[nodes[1:-1]], place[nodes[1:-1]] = v, np.arange(1, len(nodes) - 1)
+    flat = np.concatenate(node_paths)
+    base = np.cumsum([0] + [len(nodes) for nodes in node_paths])[:-1]
+    u, c = np.nonzero(np.isin(route_of[near[inner]], [-1, longest], invert=True))
+    c = near[inner[u], c]
+    u, c = np.r_[u, u], np.r_[c, c]  # the edges before and after each neighbour
+    other = route_of[c]
+    edge = place[c] - np.r_[np.ones(len(c) // 2, dtype=int), np.zeros(len(c) // 2, dtype=int)]
+    a, b, x = flat[base[other] + edge], flat[base[other] + edge + 1], inner[u]
+    t_other = times[other] + (d[a, x] + d[x, b] - d[a, b] + paths.service[x]) / speeds[other]
+    value = np.maximum(t_without[u], t_other)
+    if not len(value) or value.min() >= times[longest] * (1 - 1e-9):
+        return None
+    best = int(np.argmin(value))
+    return float(value[best]), int(u[best]), int(other[best]), int(edge[best])
+
+
+def _transfers(paths: NodePaths, orders: list[list[int]], *, stop: Stop,
+               near: np.ndarray | None = None) -> tuple[list[list[int]], int]:
     """Move visits off the longest route while that lowers the larger of the two times (one
-    iteration of `stop` per move)."""
+    iteration of `stop` per move); with `near` (neighbour rows by node), only onto edges next
+    to a visit's neighbours."""
     times = paths.times(orders)
     moves = 0
     while True:
         longest = int(np.argmax(times))
-        move = _best_transfer(paths, times, orders, longest)
+        move = (_best_transfer(paths, times, orders, longest) if near is None
+                else _best_near_transfer(paths, times, orders, longest, near))
         if move is None or stop():
             break
         _, u, other, edge = move
@@ -146,20 +194,25 @@ def _transfers(paths: NodePaths, orders: list[list[int]], *, stop: Stop
 class _RuinRecreate:
     """The current solution of ruin-and-recreate and one round of it (`round`)."""
 
-    def __init__(self, paths: NodePaths, orders: list[list[int]], state: np.ndarray) -> None:
+    def __init__(self, paths: NodePaths, orders: list[list[int]], state: np.ndarray,
+                 near: np.ndarray | None = None) -> None:
+        """`near`: neighbour rows by node (costs from coordinates), else found on the matrix."""
         self.paths, self.state = paths, state
         self.orders = orders
         self.times = paths.times(orders)
         visits = np.asarray(paths.problem.visits)
         self.visits = visits
+        self.index = {int(x): i for i, x in enumerate(visits)}
         width = min(len(visits), _NEAR)
+        if near is not None:  # each visit first, as on the matrix (at distance 0 from itself)
+            self.near = np.hstack([visits[:, None], near[visits, :width - 1]])
+            return
         self.near = np.empty((len(visits), width), dtype=int)
         for lo in range(0, len(visits), 512):  # row blocks: no second N x N matrix
             sub = paths.d[np.ix_(visits[lo:lo + 512], visits)]
             part = np.argpartition(sub, width - 1, axis=1)[:, :width]
             rank = np.argsort(np.take_along_axis(sub, part, axis=1), axis=1, kind="stable")
             self.near[lo:lo + 512] = visits[np.take_along_axis(part, rank, axis=1)]
-        self.index = {int(x): i for i, x in enumerate(visits)}
 
     def round(self, threshold: float, record: float) -> bool:
         """One ruin-and-recreate step, accepted when it improves the current solution or keeps

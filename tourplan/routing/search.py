@@ -7,6 +7,7 @@ import logging
 import time
 
 from ..stop import Stop
+from .curve import curve_route
 from .exact import EXACT_MAX_VISITS, exact_routes
 from .insertion import insertion_routes
 from .or_tools import ORTOOLS_MAX_NODES, ortools_routes
@@ -31,9 +32,10 @@ def search_routes(problem: RoutingProblem, *, stop: Stop, seed: int = 0,
     Up to EXACT_MAX_VISITS visits the routes are exact (bounded work, no budget needed).
     Otherwise OR-Tools gives a first solution on 30 % of the seconds and a solution limit
     of a tenth of the iterations (at most 100), or cheapest insertion where OR-Tools cannot
-    take the problem or finds nothing; then `improve_min_max` spends the rest of the seconds
-    and all the iterations (its rounds), unless `improve` is False (OR-Tools then gets the
-    whole budget).
+    take the problem or finds nothing (one vehicle on `PointCosts` too large for OR-Tools:
+    the Hilbert-curve route, since insertion is O(N^2)); then `improve_min_max` spends the
+    rest of the seconds and all the iterations (its rounds), unless `improve` is False
+    (OR-Tools then gets the whole budget).
     """
     started = time.perf_counter()  # for the statistics only
     if not problem.visits:
@@ -46,7 +48,10 @@ def search_routes(problem: RoutingProblem, *, stop: Stop, seed: int = 0,
         return Routes(orders, times, RoutingStats("exact", float(times.max()),
                                                   time.perf_counter() - started))
     ortools: OrToolsStats | None = None
-    if len(problem.distances) > ORTOOLS_MAX_NODES:
+    if len(problem.distances) > ORTOOLS_MAX_NODES and problem.sparse and \
+            problem.num_vehicles == 1:
+        orders, start = [curve_route(problem)], "hilbert curve: too many nodes for OR-Tools"
+    elif len(problem.distances) > ORTOOLS_MAX_NODES:
         orders, start = insertion_routes(problem), "insertion: too many nodes for OR-Tools"
     else:
         solutions = None if stop.iterations is None else max(1, min(

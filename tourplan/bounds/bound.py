@@ -18,9 +18,10 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..errors import SolverError
 from ..mission import Mission
@@ -34,6 +35,7 @@ __all__ = ["LowerBound", "lower_bound"]
 log = logging.getLogger("tourplan")
 
 DENSE_MAX = 3000  # targets above which no N x N matrix is formed (neighbour bound only)
+SUBSET_ABOVE = 10_000  # targets above which a subset of this many is bounded
 _RELATIVE = 1e-4  # bisection stops when the bracket is this narrow (relative)
 _DOUBLINGS = 200
 _SAFETY = 1.0 - 1e-9  # rounding allowance on the reported bound
@@ -95,7 +97,17 @@ def lower_bound(mission: Mission, *, stop: Stop | None = None) -> LowerBound:
     """A lower bound on the optimal mission time of `mission` as modelled (seconds).
 
     stop bounds the Held-Karp steps (one per round); without it, a number fitted to the size
-    (300 steps up to 250 targets, 200 up to 1,000, 60 up to DENSE_MAX, none above)."""
+    (300 steps up to 250 targets, 200 up to 1,000, 60 up to DENSE_MAX, none above). Above
+    SUBSET_ABOVE targets it is the bound of SUBSET_ABOVE of them (`_bound_subset`; every
+    plan of the mission also serves the subset, so the subset's optimum is no larger), and
+    details["targets_bounded"] says how many: the radial blocks cost O(targets x vehicles)
+    per T tried (118 s at 100,000 targets and 50 vehicles on a loaded 2-core machine)."""
+    n = len(mission.targets)
+    if n > SUBSET_ABOVE:
+        kept = _bound_subset(mission)
+        bound = lower_bound(mission.replace(targets=tuple(mission.targets[j] for j in kept)),
+                            stop=stop)
+        return replace(bound, details={**bound.details, "targets_bounded": float(len(kept))})
     blocks = _Blocks(mission)
     low, block = blocks.end, "end"
     high = max(low, mission.scale / blocks.capacity)
@@ -130,6 +142,18 @@ def lower_bound(mission: Mission, *, stop: Stop | None = None) -> LowerBound:
             low, block = raised, "held-karp"
     log.debug("lower bound %.6g s (%s), %s", low, block, details)
     return LowerBound(low * _SAFETY, block, details)
+
+
+def _bound_subset(mission: Mission) -> np.ndarray:
+    """SUBSET_ABOVE targets (sorted indices) whose bound stays close to the whole mission's:
+    half the farthest from every start (the reach block is decided by the hardest target),
+    half evenly spread over the rest (the neighbour block grows with their number)."""
+    starts = np.array([v.start for v in mission.vehicles])
+    far = cKDTree(starts).query(mission.positions)[0]
+    ranked = np.argsort(-far, kind="stable")
+    farthest, rest = ranked[:SUBSET_ABOVE // 2], np.sort(ranked[SUBSET_ABOVE // 2:])
+    spread = rest[np.linspace(0, len(rest) - 1, SUBSET_ABOVE - len(farthest)).astype(int)]
+    return np.sort(np.r_[farthest, spread])
 
 
 def _held_karp(blocks: _Blocks, low: float, high: float, stop: Stop) -> tuple[float, int]:

@@ -63,10 +63,18 @@ def initial_state(mission: Mission, pass_radii: np.ndarray,
     n = len(mission.targets)
     state = DiskState(radii=pass_radii.astype(float).copy(), loiter_radius=np.zeros(n),
                       loiter_sweep=np.zeros(n), loiter_gain=np.zeros(n))
-    for j, target in enumerate(mission.targets):
-        options = [(_loiter_seconds(mission, v, j, loiter_circle(v, target.k, loiter_radius)),
-                    loiter_circle(v, target.k, loiter_radius), v.gain) for v in mission.vehicles]
-        _, state.loiter_radius[j], state.loiter_gain[j] = min(options)
+    k, info = mission.visibility, mission.required
+    fastest = np.full(n, np.inf)
+    for v in mission.vehicles:  # the least (seconds, circle, gain), the first vehicle on ties
+        circle = (np.full(n, v.turn_radius) if v.turn_radius > 0 else
+                  np.full(n, float(loiter_radius)) if loiter_radius is not None else
+                  DEFAULT_LOITER_FRACTION * k)
+        seconds = info / (v.bandwidth * rate(mission.sensor, k, circle))
+        better = (seconds < fastest) | ((seconds == fastest) & (
+            (circle < state.loiter_radius)
+            | ((circle == state.loiter_radius) & (v.gain < state.loiter_gain))))
+        fastest[better], state.loiter_radius[better] = seconds[better], circle[better]
+        state.loiter_gain[better] = v.gain
     for j in np.flatnonzero(state.radii <= 0):
         start_loiter(mission, state, j)
     return state

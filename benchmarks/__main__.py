@@ -39,7 +39,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--count", type=int, default=20, help="control: number of missions")
     parser.add_argument("--sizes", default=None,
-                        help="scaling: comma-separated targets:vehicles, e.g. 50:1,2000:10")
+                        help="scaling: comma-separated targets:vehicles[:layout], e.g. "
+                             "50:1,2000:10:clustered")
     parser.add_argument("--missions", type=int, default=10,
                         help="regimes: missions per family (default 10)")
     parser.add_argument("--seeds", type=int, default=5,
@@ -122,7 +123,8 @@ def _run_suite(suite: str, args: argparse.Namespace, names: list[str] | None,
 
     sizes = None
     if args.sizes:
-        sizes = [tuple(int(x) for x in item.split(":")) for item in args.sizes.split(",")]
+        sizes = [tuple(int(x) if x.isdigit() else x for x in item.split(":"))
+                 for item in args.sizes.split(",")]
     return run_scaling(sizes=sizes, time_limit=limit, seed=args.seed, report=_say)
 
 

@@ -159,7 +159,8 @@ def _cost(costs: tuple, a: int, b: int) -> float:
         return d[a, b]
     if a == b:
         return 0.0
-    gap = math.sqrt((xy[a, 0] - xy[b, 0]) ** 2 + (xy[a, 1] - xy[b, 1]) ** 2)
+    dx, dy = xy[a, 0] - xy[b, 0], xy[a, 1] - xy[b, 1]
+    gap = math.sqrt(dx * dx + dy * dy)
     return max(0.0, gap - off[a] - off[b])
 
 

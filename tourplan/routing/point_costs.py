@@ -37,7 +37,8 @@ class PointCosts:
 
     def __getitem__(self, index: Any) -> Any:
         i, j = (np.asarray(x) for x in index)
-        gap = np.hypot(self.points[i, 0] - self.points[j, 0], self.points[i, 1] - self.points[j, 1])
+        dx, dy = self.points[i, 0] - self.points[j, 0], self.points[i, 1] - self.points[j, 1]
+        gap = np.sqrt(dx * dx + dy * dy)  # as the compiled search computes it, to the bit
         with np.errstate(invalid="ignore"):  # inf - inf only between a virtual node and itself
             cost = np.maximum(0.0, gap - self.offsets[i] - self.offsets[j])
         return np.where(i == j, 0.0, cost) if cost.ndim else float(0.0 if i == j else cost)

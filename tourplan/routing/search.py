@@ -23,6 +23,10 @@ _SEARCH_SHARE = 0.3  # share of the seconds for OR-Tools when our improvement ph
 # vehicles a guided-local-search solution cost 5 ms (2,000 took 10 s) and a ruin-and-recreate
 # round 0.2 ms; from 200 solutions, 1,000 rounds reached the makespan of 2,000 solutions.
 _MAX_ORTOOLS_SOLUTIONS = 100
+# One vehicle on `PointCosts` above this many nodes starts from the Hilbert-curve route, not
+# OR-Tools: its dense model of 2,000 nodes (the pieces of 100,000 targets and 50 vehicles)
+# takes longer to build than such a piece's share of the budget.
+SPARSE_ORTOOLS_MAX_NODES = 1000
 
 
 def search_routes(problem: RoutingProblem, *, stop: Stop, seed: int = 0,
@@ -32,10 +36,10 @@ def search_routes(problem: RoutingProblem, *, stop: Stop, seed: int = 0,
     Up to EXACT_MAX_VISITS visits the routes are exact (bounded work, no budget needed).
     Otherwise OR-Tools gives a first solution on 30 % of the seconds and a solution limit
     of a tenth of the iterations (at most 100), or cheapest insertion where OR-Tools cannot
-    take the problem or finds nothing (one vehicle on `PointCosts` too large for OR-Tools:
-    the Hilbert-curve route, since insertion is O(N^2)); then `improve_min_max` spends the
-    rest of the seconds and all the iterations (its rounds), unless `improve` is False
-    (OR-Tools then gets the whole budget).
+    take the problem or finds nothing (one vehicle on `PointCosts` of more than
+    SPARSE_ORTOOLS_MAX_NODES nodes: the Hilbert-curve route, since insertion is O(N^2));
+    then `improve_min_max` spends the rest of the seconds and all the iterations (its
+    rounds), unless `improve` is False (OR-Tools then gets the whole budget).
     """
     started = time.perf_counter()  # for the statistics only
     if not problem.visits:
@@ -48,8 +52,8 @@ def search_routes(problem: RoutingProblem, *, stop: Stop, seed: int = 0,
         return Routes(orders, times, RoutingStats("exact", float(times.max()),
                                                   time.perf_counter() - started))
     ortools: OrToolsStats | None = None
-    if len(problem.distances) > ORTOOLS_MAX_NODES and problem.sparse and \
-            problem.num_vehicles == 1:
+    if problem.sparse and problem.num_vehicles == 1 and \
+            len(problem.distances) > SPARSE_ORTOOLS_MAX_NODES:
         orders, start = [curve_route(problem)], "hilbert curve: too many nodes for OR-Tools"
     elif len(problem.distances) > ORTOOLS_MAX_NODES:
         orders, start = insertion_routes(problem), "insertion: too many nodes for OR-Tools"

@@ -23,8 +23,9 @@ def repair(mission: Mission, state: DiskState, result: Verification,
     """Shrink the disk of each short target (info grows roughly as 1/r^3), or lengthen its
     loiter by the missing information at the circle's rate; a disk shrunk to almost nothing
     becomes a loiter."""
+    ratios = result.ratios  # a property: computed once, not once per short target
     for j in np.flatnonzero(~result.satisfied):
-        ratio = float(result.ratios[j])
+        ratio = float(ratios[j])
         target = mission.targets[j]
         if state.loiter_sweep[j] > 0:
             missing = target.info - result.collected[j]

@@ -5,7 +5,13 @@ own start node, ends at its end node or anywhere (free end), and every visit nod
 exactly one vehicle. Costs are times (distance / speed), so mixed fleets are handled honestly.
 `solve_routing` is the one entry point; every search takes a `tourplan.stop.Stop` and a seed.
 
-Modules: `problem` (types, route times, statistics), `exact` (Held-Karp and the best split),
+For large missions the matrix is replaced by `point_costs.PointCosts` (each cost computed from
+coordinates when asked, neighbour lists from a KD-tree): the local search, transfers and ruins
+then look only at neighbours, insertion is linear in the route, and only pieces small enough
+for OR-Tools get a dense matrix of their own, so no (N, N) array is formed.
+
+Modules: `problem` (types, route times, statistics), `point_costs` (costs from coordinates),
+`curve` (the Hilbert-curve first tour), `exact` (Held-Karp and the best split),
 `or_tools` (the only module importing OR-Tools), `insertion` (cheapest insertion),
 `local_search` (compiled 2-opt / Or-opt and iterated local search), `ruin_recreate` (the
 min-max improvement), `search` (one problem as a whole), `decompose` (large fleets' problems),

@@ -13,6 +13,7 @@ import logging
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..stop import Stop
 from .insertion import insert_cheapest
@@ -23,6 +24,7 @@ from .local_search import (
     route_search,
     seed_state,
 )
+from .point_costs import PointCosts
 from .problem import NodePaths, RoutingProblem, symmetric
 
 __all__ = ["improve_min_max"]
@@ -30,6 +32,7 @@ __all__ = ["improve_min_max"]
 _THRESHOLD = 0.05  # record-to-record acceptance: makespan up to 5 % above the best, falling to 0
 _STALL_BASE, _STALL_PER_VISIT = 20_000, 200  # ruin-and-recreate rounds without a new best
 _NEAR = 25  # neighbours of a visit that a ruin may remove with it
+_TRANSFER_NEAR = 3  # visits of each other route whose edges a transfer tries (costs from points)
 _POLISH_MOVES = 10_000
 
 log = logging.getLogger("tourplan")
@@ -58,9 +61,8 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
         return [order], kicks
     orders = [route_search(paths, v, o, kicks=10 * len(o), stall=1000, state=state)
               for v, o in enumerate(orders)]
-    near = _near_visits(paths) if problem.sparse else None
-    orders, moved = _transfers(paths, orders, stop=stop, near=near)
-    search = _RuinRecreate(paths, orders, state, near)
+    orders, moved = _transfers(paths, orders, stop=stop)
+    search = _RuinRecreate(paths, orders, state)
     best_orders, best_key = [list(o) for o in search.orders], _key(search.times)
     phase = stop.share(1.0)  # the threshold falls over what is left of the budget
     stall_limit = _STALL_BASE + _STALL_PER_VISIT * len(problem.visits)
@@ -75,19 +77,8 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
             stall += 1
     best_orders = [route_search(paths, v, o, kicks=20 * len(o), stall=2000, state=state)
                    for v, o in enumerate(best_orders)]
-    best_orders, more = _transfers(paths, best_orders, stop=Stop(iterations=_POLISH_MOVES),
-                                   near=near)
+    best_orders, more = _transfers(paths, best_orders, stop=Stop(iterations=_POLISH_MOVES))
     return best_orders, moved + rounds + more
-
-
-def _near_visits(paths: NodePaths) -> np.ndarray:
-    """Rows by node (of the problem's nodes): the _NEAR visits of lowest cost from that
-    visit (other rows unused), found by a KD-tree on `PointCosts`' points."""
-    visits = np.asarray(paths.problem.visits, dtype=int)
-    near = np.zeros((paths.virtual, min(_NEAR, max(1, len(visits) - 1))), dtype=int)
-    found = paths.d.neighbours(visits, near.shape[1])
-    near[visits, :found.shape[1]] = visits[found]
-    return near
 
 
 def _spent(stop: Stop) -> float:
@@ -135,50 +126,56 @@ def _best_transfer(paths: NodePaths, times: np.ndarray, orders: list[list[int]],
 
 
 def _best_near_transfer(paths: NodePaths, times: np.ndarray, orders: list[list[int]],
-                        longest: int, near: np.ndarray) -> tuple[float, int, int, int] | None:
-    """`_best_transfer` for costs from coordinates: each visit of the longest route is tried
-    only on the edges next to its `near` visits (rows indexed by node) on other routes, so a
-    move costs O(route x neighbours) cost entries, not O(route x all visits)."""
+                        longest: int) -> tuple[float, int, int, int] | None:
+    """`_best_transfer` for costs from coordinates: each visit of the longest route is tried,
+    on every other route, only on the edges next to its _TRANSFER_NEAR nearest visits there
+    (a KD-tree per route), so a move costs O(n log n) rather than O(route x all visits), and
+    still reaches every route (as the matrix search does: a route alone in a cluster may
+    best take visits from far away)."""
     d, speeds = paths.d, paths.speeds
-    node_paths = [paths.nodes(v, o) for v, o in enumerate(orders)]
-    path = node_paths[longest]
+    assert isinstance(d, PointCosts)
+    path = paths.nodes(longest, orders[longest])
     if len(path) <= 2:
         return None
     inner = path[1:-1]
     saving = (d[path[:-2], inner] + d[inner, path[2:]] - d[path[:-2], path[2:]]
               + paths.service[inner])
     t_without = times[longest] - saving / speeds[longest]
-    route_of = np.full(len(near), -1)
-    place = np.zeros(len(near), dtype=int)
-    for v, nodes in enumerate(node_paths):
-        route_of[nodes[1:-1]], place[nodes[1:-1]] = v, np.arange(1, len(nodes) - 1)
-    flat = np.concatenate(node_paths)
-    base = np.cumsum([0] + [len(nodes) for nodes in node_paths])[:-1]
-    u, c = np.nonzero(np.isin(route_of[near[inner]], [-1, longest], invert=True))
-    c = near[inner[u], c]
-    u, c = np.r_[u, u], np.r_[c, c]  # the edges before and after each neighbour
-    other = route_of[c]
-    edge = place[c] - np.r_[np.ones(len(c) // 2, dtype=int), np.zeros(len(c) // 2, dtype=int)]
-    a, b, x = flat[base[other] + edge], flat[base[other] + edge + 1], inner[u]
-    t_other = times[other] + (d[a, x] + d[x, b] - d[a, b] + paths.service[x]) / speeds[other]
-    value = np.maximum(t_without[u], t_other)
-    if not len(value) or value.min() >= times[longest] * (1 - 1e-9):
-        return None
-    best = int(np.argmin(value))
-    return float(value[best]), int(u[best]), int(other[best]), int(edge[best])
+    best, best_value = None, times[longest] * (1 - 1e-9)
+    for other, order in enumerate(orders):
+        if other == longest:
+            continue
+        target = paths.nodes(other, order)
+        if len(target) > 2:  # edges before and after each of the nearest visits
+            width = min(_TRANSFER_NEAR, len(target) - 2)
+            near = cKDTree(d.points[target[1:-1]]).query(d.points[inner], k=width)[1]
+            place = 1 + np.asarray(near).reshape(len(inner), width)
+            edges = np.hstack([place - 1, place])
+        else:  # an empty route: its one edge
+            edges = np.zeros((len(inner), 1), dtype=int)
+        a, b = target[edges], target[edges + 1]
+        x = inner[:, None]
+        extra = d[a, x] + d[x, b] - d[a, b] + paths.service[x]
+        value = np.maximum(t_without[:, None], times[other] + extra / speeds[other])
+        u, e = np.unravel_index(int(np.argmin(value)), value.shape)
+        if value[u, e] < best_value:
+            best_value = float(value[u, e])
+            best = (best_value, int(u), other, int(edges[u, e]))
+    return best
 
 
-def _transfers(paths: NodePaths, orders: list[list[int]], *, stop: Stop,
-               near: np.ndarray | None = None) -> tuple[list[list[int]], int]:
+def _transfers(paths: NodePaths, orders: list[list[int]], *, stop: Stop
+               ) -> tuple[list[list[int]], int]:
     """Move visits off the longest route while that lowers the larger of the two times (one
-    iteration of `stop` per move); with `near` (neighbour rows by node), only onto edges next
-    to a visit's neighbours."""
+    iteration of `stop` per move); on costs from coordinates, only onto edges near the
+    visit."""
     times = paths.times(orders)
     moves = 0
+    near = isinstance(paths.d, PointCosts)
     while True:
         longest = int(np.argmax(times))
-        move = (_best_transfer(paths, times, orders, longest) if near is None
-                else _best_near_transfer(paths, times, orders, longest, near))
+        move = (_best_near_transfer(paths, times, orders, longest) if near
+                else _best_transfer(paths, times, orders, longest))
         if move is None or stop():
             break
         _, u, other, edge = move
@@ -194,9 +191,7 @@ def _transfers(paths: NodePaths, orders: list[list[int]], *, stop: Stop,
 class _RuinRecreate:
     """The current solution of ruin-and-recreate and one round of it (`round`)."""
 
-    def __init__(self, paths: NodePaths, orders: list[list[int]], state: np.ndarray,
-                 near: np.ndarray | None = None) -> None:
-        """`near`: neighbour rows by node (costs from coordinates), else found on the matrix."""
+    def __init__(self, paths: NodePaths, orders: list[list[int]], state: np.ndarray) -> None:
         self.paths, self.state = paths, state
         self.orders = orders
         self.times = paths.times(orders)
@@ -204,8 +199,9 @@ class _RuinRecreate:
         self.visits = visits
         self.index = {int(x): i for i, x in enumerate(visits)}
         width = min(len(visits), _NEAR)
-        if near is not None:  # each visit first, as on the matrix (at distance 0 from itself)
-            self.near = np.hstack([visits[:, None], near[visits, :width - 1]])
+        if isinstance(paths.d, PointCosts):  # each visit first, as on the matrix (its 0)
+            found = paths.d.neighbours(visits, width - 1)
+            self.near = np.hstack([visits[:, None], visits[found]])
             return
         self.near = np.empty((len(visits), width), dtype=int)
         for lo in range(0, len(visits), 512):  # row blocks: no second N x N matrix

@@ -32,7 +32,7 @@ __all__ = ["improve_min_max"]
 _THRESHOLD = 0.05  # record-to-record acceptance: makespan up to 5 % above the best, falling to 0
 _STALL_BASE, _STALL_PER_VISIT = 20_000, 200  # ruin-and-recreate rounds without a new best
 _NEAR = 25  # neighbours of a visit that a ruin may remove with it
-_TRANSFER_NEAR = 3  # visits of each other route whose edges a transfer tries (costs from points)
+_TRANSFER_NEAR = 6  # visits of each other route whose edges a transfer tries (costs from points)
 _POLISH_MOVES = 10_000
 
 log = logging.getLogger("tourplan")

@@ -32,7 +32,9 @@ __all__ = ["improve_min_max"]
 _THRESHOLD = 0.05  # record-to-record acceptance: makespan up to 5 % above the best, falling to 0
 _STALL_BASE, _STALL_PER_VISIT = 20_000, 200  # ruin-and-recreate rounds without a new best
 _NEAR = 25  # neighbours of a visit that a ruin may remove with it
-_TRANSFER_NEAR = 6  # visits of each other route whose edges a transfer tries (costs from points)
+# Transfers on costs from points: the visits of the longest route tried (those whose removal
+# saves most), and the visits of each other route whose edges each is tried next to.
+_TRANSFER_CANDIDATES, _TRANSFER_NEAR = 200, 6
 _POLISH_MOVES = 10_000
 
 log = logging.getLogger("tourplan")
@@ -126,29 +128,34 @@ def _best_transfer(paths: NodePaths, times: np.ndarray, orders: list[list[int]],
 
 
 def _best_near_transfer(paths: NodePaths, times: np.ndarray, orders: list[list[int]],
-                        longest: int) -> tuple[float, int, int, int] | None:
-    """`_best_transfer` for costs from coordinates: each visit of the longest route is tried,
-    on every other route, only on the edges next to its _TRANSFER_NEAR nearest visits there
-    (a KD-tree per route), so a move costs O(n log n) rather than O(route x all visits), and
-    still reaches every route (as the matrix search does: a route alone in a cluster may
-    best take visits from far away)."""
+                        longest: int, trees: dict[int, cKDTree]
+                        ) -> tuple[float, int, int, int] | None:
+    """`_best_transfer` for costs from coordinates: the _TRANSFER_CANDIDATES visits of the
+    longest route whose removal saves most are tried, on every other route, on the edges
+    next to their _TRANSFER_NEAR nearest visits there (a KD-tree per route, kept in `trees`
+    until the route changes), so a move costs O(m x candidates x neighbours) cost entries
+    rather than O(route x all visits), and still reaches every route (as the matrix search
+    does: a route alone in a cluster may best take visits from far away)."""
     d, speeds = paths.d, paths.speeds
     assert isinstance(d, PointCosts)
     path = paths.nodes(longest, orders[longest])
     if len(path) <= 2:
         return None
-    inner = path[1:-1]
-    saving = (d[path[:-2], inner] + d[inner, path[2:]] - d[path[:-2], path[2:]]
-              + paths.service[inner])
-    t_without = times[longest] - saving / speeds[longest]
+    saving = (d[path[:-2], path[1:-1]] + d[path[1:-1], path[2:]] - d[path[:-2], path[2:]]
+              + paths.service[path[1:-1]])
+    chosen = np.argsort(-saving, kind="stable")[:_TRANSFER_CANDIDATES]
+    inner = path[1:-1][chosen]
+    t_without = times[longest] - saving[chosen] / speeds[longest]
     best, best_value = None, times[longest] * (1 - 1e-9)
     for other, order in enumerate(orders):
         if other == longest:
             continue
         target = paths.nodes(other, order)
         if len(target) > 2:  # edges before and after each of the nearest visits
+            if other not in trees:
+                trees[other] = cKDTree(d.points[target[1:-1]])
             width = min(_TRANSFER_NEAR, len(target) - 2)
-            near = cKDTree(d.points[target[1:-1]]).query(d.points[inner], k=width)[1]
+            near = trees[other].query(d.points[inner], k=width)[1]
             place = 1 + np.asarray(near).reshape(len(inner), width)
             edges = np.hstack([place - 1, place])
         else:  # an empty route: its one edge
@@ -160,7 +167,7 @@ def _best_near_transfer(paths: NodePaths, times: np.ndarray, orders: list[list[i
         u, e = np.unravel_index(int(np.argmin(value)), value.shape)
         if value[u, e] < best_value:
             best_value = float(value[u, e])
-            best = (best_value, int(u), other, int(edges[u, e]))
+            best = (best_value, int(chosen[u]), other, int(edges[u, e]))
     return best
 
 
@@ -172,9 +179,10 @@ def _transfers(paths: NodePaths, orders: list[list[int]], *, stop: Stop
     times = paths.times(orders)
     moves = 0
     near = isinstance(paths.d, PointCosts)
+    trees: dict[int, cKDTree] = {}
     while True:
         longest = int(np.argmax(times))
-        move = (_best_near_transfer(paths, times, orders, longest) if near
+        move = (_best_near_transfer(paths, times, orders, longest, trees) if near
                 else _best_transfer(paths, times, orders, longest))
         if move is None or stop():
             break
@@ -184,6 +192,7 @@ def _transfers(paths: NodePaths, orders: list[list[int]], *, stop: Stop
         for v in (longest, other):
             orders[v] = optimise_route(paths, v, orders[v])
             times[v] = paths.time(v, orders[v])
+            trees.pop(v, None)
         moves += 1
     return orders, moves
 

@@ -41,7 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--count", type=int, default=20, help="control: number of missions")
     parser.add_argument("--sizes", default=None,
-                        help="scaling, verify: comma-separated targets:vehicles, e.g. 50:1,2000:10")
+                        help="scaling, verify: comma-separated targets:vehicles[:layout] "
+                             "(scaling), e.g. 50:1,2000:10:clustered")
     parser.add_argument("--dense", action="store_true",
                         help="verify: also time the dense integrator (up to 20,000 targets)")
     parser.add_argument("--missions", type=int, default=10,
@@ -130,7 +131,8 @@ def _run_suite(suite: str, args: argparse.Namespace, names: list[str] | None,
 
     sizes = None
     if args.sizes:
-        sizes = [tuple(int(x) for x in item.split(":")) for item in args.sizes.split(",")]
+        sizes = [tuple(int(x) if x.isdigit() else x for x in item.split(":"))
+                 for item in args.sizes.split(",")]
     if suite == "verify":
         from .verify_scaling import run_verify_scaling
 

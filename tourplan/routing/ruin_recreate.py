@@ -13,6 +13,7 @@ import logging
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..stop import Stop
 from .insertion import insert_cheapest
@@ -23,6 +24,7 @@ from .local_search import (
     route_search,
     seed_state,
 )
+from .point_costs import PointCosts
 from .problem import NodePaths, RoutingProblem, symmetric
 
 __all__ = ["improve_min_max"]
@@ -30,6 +32,9 @@ __all__ = ["improve_min_max"]
 _THRESHOLD = 0.05  # record-to-record acceptance: makespan up to 5 % above the best, falling to 0
 _STALL_BASE, _STALL_PER_VISIT = 20_000, 200  # ruin-and-recreate rounds without a new best
 _NEAR = 25  # neighbours of a visit that a ruin may remove with it
+# Transfers on costs from points: the visits of the longest route tried (those whose removal
+# saves most), and the visits of each other route whose edges each is tried next to.
+_TRANSFER_CANDIDATES, _TRANSFER_NEAR = 200, 6
 _POLISH_MOVES = 10_000
 
 log = logging.getLogger("tourplan")
@@ -122,15 +127,63 @@ def _best_transfer(paths: NodePaths, times: np.ndarray, orders: list[list[int]],
     return best
 
 
+def _best_near_transfer(paths: NodePaths, times: np.ndarray, orders: list[list[int]],
+                        longest: int, trees: dict[int, cKDTree]
+                        ) -> tuple[float, int, int, int] | None:
+    """`_best_transfer` for costs from coordinates: the _TRANSFER_CANDIDATES visits of the
+    longest route whose removal saves most are tried, on every other route, on the edges
+    next to their _TRANSFER_NEAR nearest visits there (a KD-tree per route, kept in `trees`
+    until the route changes), so a move costs O(m x candidates x neighbours) cost entries
+    rather than O(route x all visits), and still reaches every route (as the matrix search
+    does: a route alone in a cluster may best take visits from far away)."""
+    d, speeds = paths.d, paths.speeds
+    assert isinstance(d, PointCosts)
+    path = paths.nodes(longest, orders[longest])
+    if len(path) <= 2:
+        return None
+    saving = (d[path[:-2], path[1:-1]] + d[path[1:-1], path[2:]] - d[path[:-2], path[2:]]
+              + paths.service[path[1:-1]])
+    chosen = np.argsort(-saving, kind="stable")[:_TRANSFER_CANDIDATES]
+    inner = path[1:-1][chosen]
+    t_without = times[longest] - saving[chosen] / speeds[longest]
+    best, best_value = None, times[longest] * (1 - 1e-9)
+    for other, order in enumerate(orders):
+        if other == longest:
+            continue
+        target = paths.nodes(other, order)
+        if len(target) > 2:  # edges before and after each of the nearest visits
+            if other not in trees:
+                trees[other] = cKDTree(d.points[target[1:-1]])
+            width = min(_TRANSFER_NEAR, len(target) - 2)
+            near = trees[other].query(d.points[inner], k=width)[1]
+            place = 1 + np.asarray(near).reshape(len(inner), width)
+            edges = np.hstack([place - 1, place])
+        else:  # an empty route: its one edge
+            edges = np.zeros((len(inner), 1), dtype=int)
+        a, b = target[edges], target[edges + 1]
+        x = inner[:, None]
+        extra = d[a, x] + d[x, b] - d[a, b] + paths.service[x]
+        value = np.maximum(t_without[:, None], times[other] + extra / speeds[other])
+        u, e = np.unravel_index(int(np.argmin(value)), value.shape)
+        if value[u, e] < best_value:
+            best_value = float(value[u, e])
+            best = (best_value, int(chosen[u]), other, int(edges[u, e]))
+    return best
+
+
 def _transfers(paths: NodePaths, orders: list[list[int]], *, stop: Stop
                ) -> tuple[list[list[int]], int]:
     """Move visits off the longest route while that lowers the larger of the two times (one
-    iteration of `stop` per move)."""
+    iteration of `stop` per move); on costs from coordinates, only onto edges near the
+    visit."""
     times = paths.times(orders)
     moves = 0
+    near = isinstance(paths.d, PointCosts)
+    trees: dict[int, cKDTree] = {}
     while True:
         longest = int(np.argmax(times))
-        move = _best_transfer(paths, times, orders, longest)
+        move = (_best_near_transfer(paths, times, orders, longest, trees) if near
+                else _best_transfer(paths, times, orders, longest))
         if move is None or stop():
             break
         _, u, other, edge = move
@@ -139,6 +192,7 @@ def _transfers(paths: NodePaths, orders: list[list[int]], *, stop: Stop
         for v in (longest, other):
             orders[v] = optimise_route(paths, v, orders[v])
             times[v] = paths.time(v, orders[v])
+            trees.pop(v, None)
         moves += 1
     return orders, moves
 
@@ -152,14 +206,18 @@ class _RuinRecreate:
         self.times = paths.times(orders)
         visits = np.asarray(paths.problem.visits)
         self.visits = visits
+        self.index = {int(x): i for i, x in enumerate(visits)}
         width = min(len(visits), _NEAR)
+        if isinstance(paths.d, PointCosts):  # each visit first, as on the matrix (its 0)
+            found = paths.d.neighbours(visits, width - 1)
+            self.near = np.hstack([visits[:, None], visits[found]])
+            return
         self.near = np.empty((len(visits), width), dtype=int)
         for lo in range(0, len(visits), 512):  # row blocks: no second N x N matrix
             sub = paths.d[np.ix_(visits[lo:lo + 512], visits)]
             part = np.argpartition(sub, width - 1, axis=1)[:, :width]
             rank = np.argsort(np.take_along_axis(sub, part, axis=1), axis=1, kind="stable")
             self.near[lo:lo + 512] = visits[np.take_along_axis(part, rank, axis=1)]
-        self.index = {int(x): i for i, x in enumerate(visits)}
 
     def round(self, threshold: float, record: float) -> bool:
         """One ruin-and-recreate step, accepted when it improves the current solution or keeps

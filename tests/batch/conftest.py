@@ -50,11 +50,15 @@ def _read_results(out: Path) -> list[dict[str, str]]:
 
 
 def _slow_items(folder: Path, count: int) -> list[BatchItem]:
-    """Missions searched by the clock (about a second each), so a kill lands mid-task."""
+    """A quick mission first (a small iteration budget), then missions searched by a 6 s
+    clock: when the first result comes back, the others are still being planned, however
+    busy the machine, so a kill then lands mid-task (the signal is that first result, not a
+    guessed time)."""
     rows = []
     for i in range(count):
         _mission_files(folder / f"s{i}", seed=40 + i, n=6)
-        rows.append(f"s{i},s{i}/targets.csv,s{i}/vehicles.csv,0,1.0,")
+        rows.append(f"s{i},s{i}/targets.csv,s{i}/vehicles.csv,0,"
+                    + ("30,3" if i == 0 else "6.0,"))
     return read_manifest(_write_manifest(folder / "manifest.csv", rows))
 
 

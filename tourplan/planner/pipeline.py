@@ -44,6 +44,7 @@ from ..verification import (
 from .callbacks import PlanCallbacks
 from .costs import routing_problem
 from .loiters import DiskState, assign_loiters, initial_state
+from .memory import check_memory
 from .params import PlannerParams
 from .polish import polish
 from .repair import grow_surplus, repair
@@ -99,6 +100,7 @@ def plan(mission: Mission, params: PlannerParams | None = None, *,
         params = PlannerParams(**options)
     elif options:
         raise TypeError(f"give either params or keyword options, not both: {sorted(options)}")
+    check_memory(mission)  # before any work: a mission that cannot fit is refused at once
     callbacks = callbacks or PlanCallbacks()
     callbacks.on_phase("loading compiled code")
     load_kernels()

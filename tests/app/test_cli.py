@@ -178,3 +178,26 @@ def test_a_path_away_from_its_start_is_blamed_on_its_first_row(mission_files, ca
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1
     assert "w.csv, line 3, column 'y'" in err and "not at the vehicle's start (0, 0)" in err
+
+
+def test_a_full_disk_at_the_end_is_one_line_and_leaves_nothing(mission_files, capsys,
+                                                                monkeypatch):
+    """The disk fills up while the files are written (simulated: the system's ENOSPC from
+    the plan.json writer): one line naming the problem, nothing left behind."""
+    import errno
+
+    from tourplan.io import writers
+
+    def full(plan, folder):
+        raise OSError(errno.ENOSPC, "No space left on device", str(folder / "plan.json"))
+
+    monkeypatch.setitem(writers.FORMATS, "json", full)
+    out = mission_files / "out"
+    code = main(["plan", str(mission_files / "targets.csv"), "--vehicles",
+                 str(mission_files / "vehicles.csv"), "--out", str(out), "--iterations", "3",
+                 "-q"])
+    err = capsys.readouterr().err
+    assert code == 1 and err.count("\n") == 1
+    assert "No space left on device" in err and "nothing was written" in err
+    assert "internal error" not in err and not out.exists()
+    assert sorted(p.name for p in mission_files.iterdir()) == ["targets.csv", "vehicles.csv"]

@@ -162,6 +162,37 @@ def test_an_unwritable_mission_folder_is_a_row_not_an_abort(cluster, tmp_path, m
     assert (out / "m1").read_text(encoding="utf-8") == "in the way\n"
 
 
+def test_a_full_disk_for_one_mission_is_a_row_not_an_abort(cluster, tmp_path, make,
+                                                           monkeypatch):
+    """The disk fills while one mission's files are written (simulated: the system's ENOSPC
+    for that folder): that row says error with the reason, the others are written, and
+    results.csv has every row."""
+    import errno
+
+    from tourplan.batch import runner
+
+    real = runner.write_outputs
+
+    def full_for_m1(folder, files):
+        if folder.name == "m1":
+            raise OSError(errno.ENOSPC, "No space left on device", str(folder))
+        return real(folder, files)
+
+    monkeypatch.setattr(runner, "write_outputs", full_for_m1)
+    _, client = cluster
+    rows = []
+    for i in range(3):
+        make.mission(tmp_path / f"m{i}", seed=80 + i, n=2)
+        rows.append(f"m{i},m{i}/targets.csv,m{i}/vehicles.csv,0,30,10")
+    out = tmp_path / "out"
+    result = run(read_manifest(make.manifest(tmp_path / "manifest.csv", rows)), client,
+                 out=out, pictures=False)
+    assert [r.status for r in result.rows] == ["ok", "error", "ok"]
+    assert "No space left on device" in result.row("m1").error
+    assert [r["status"] for r in make.results(out)] == ["ok", "error", "ok"]
+    assert (out / "m0" / "plan.json").is_file() and not (out / "m1").exists()
+
+
 def test_a_fifo_in_the_manifest_is_refused_not_read(cluster, tmp_path, make):
     """A FIFO named as a mission file is that mission's input_error (not a regular file),
     and the batch does not wait for someone to write into it."""

@@ -550,6 +550,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except TourplanError as error:
         print(f"tourplan: error: {error}", file=sys.stderr)
         return EXIT_INTERNAL
+    except OSError as error:  # the system refused to store the outputs (a full disk, ...)
+        where = f" ({error.filename})" if error.filename else ""
+        print(f"tourplan: error: could not write the outputs: {error.strerror or error}{where};"
+              " nothing was written", file=sys.stderr)
+        return EXIT_INTERNAL
     except Exception as error:  # an unexpected bug: one line, the traceback on request
         if os.environ.get("TOURPLAN_DEBUG"):
             traceback.print_exc()

@@ -41,3 +41,19 @@ def test_close_enough_on_an_iteration_budget_is_repeatable():
     np.testing.assert_array_equal(first.points, second.points)
     assert _touches(first.points, centres, radii)
     assert first.stats.kicks <= 4 and first.stats.routing.solver == "search"
+
+
+def test_nearest_segments_is_the_distance_to_the_closest_segment():
+    """The compiled nearest-segment search against brute force: distances to segments (not
+    to their end points), and which segment is nearest."""
+    from tourplan.routing.close_enough import _nearest_segments
+
+    rng = np.random.default_rng(5)
+    centres = rng.uniform(-10, 10, (40, 2))
+    starts, ends = rng.uniform(-10, 10, (7, 2)), rng.uniform(-10, 10, (7, 2))
+    gaps, nearest = _nearest_segments(centres, starts, ends)
+    t = np.linspace(0.0, 1.0, 20001)
+    along = starts[None, :, None, :] + t[None, None, :, None] * (ends - starts)[None, :, None, :]
+    brute = np.hypot(*(along - centres[:, None, None, :]).transpose(3, 0, 1, 2)).min(axis=2)
+    np.testing.assert_allclose(gaps, brute.min(axis=1), atol=1e-3)
+    np.testing.assert_array_equal(nearest, brute.argmin(axis=1))

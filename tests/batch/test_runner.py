@@ -142,19 +142,23 @@ def test_cli_batch_on_an_existing_scheduler(cluster, study, make):
     assert main(argv) == 2
 
 
+def _three_missions(folder, make, *, seed: int) -> list:
+    """Missions m0, m1, m2 (two targets each) on a fixed budget."""
+    rows = []
+    for i in range(3):
+        make.mission(folder / f"m{i}", seed=seed + i, n=2)
+        rows.append(f"m{i},m{i}/targets.csv,m{i}/vehicles.csv,0,30,10")
+    return read_manifest(make.manifest(folder / "manifest.csv", rows))
+
+
 def test_an_unwritable_mission_folder_is_a_row_not_an_abort(cluster, tmp_path, make):
     """A file where a mission's folder should be: that mission says error with the reason,
     the others are written, and results.csv has every row."""
     _, client = cluster
-    rows = []
-    for i in range(3):
-        make.mission(tmp_path / f"m{i}", seed=60 + i, n=2)
-        rows.append(f"m{i},m{i}/targets.csv,m{i}/vehicles.csv,0,30,10")
     out = tmp_path / "out"
     out.mkdir()
     (out / "m1").write_text("in the way\n", encoding="utf-8")
-    result = run(read_manifest(make.manifest(tmp_path / "manifest.csv", rows)), client,
-                 out=out, pictures=False)
+    result = run(_three_missions(tmp_path, make, seed=60), client, out=out, pictures=False)
     assert [r.status for r in result.rows] == ["ok", "error", "ok"]
     assert "cannot write" in result.row("m1").error and "m1" in result.row("m1").error
     assert [r["status"] for r in make.results(out)] == ["ok", "error", "ok"]
@@ -180,13 +184,8 @@ def test_a_full_disk_for_one_mission_is_a_row_not_an_abort(cluster, tmp_path, ma
 
     monkeypatch.setattr(runner, "write_outputs", full_for_m1)
     _, client = cluster
-    rows = []
-    for i in range(3):
-        make.mission(tmp_path / f"m{i}", seed=80 + i, n=2)
-        rows.append(f"m{i},m{i}/targets.csv,m{i}/vehicles.csv,0,30,10")
     out = tmp_path / "out"
-    result = run(read_manifest(make.manifest(tmp_path / "manifest.csv", rows)), client,
-                 out=out, pictures=False)
+    result = run(_three_missions(tmp_path, make, seed=80), client, out=out, pictures=False)
     assert [r.status for r in result.rows] == ["ok", "error", "ok"]
     assert "No space left on device" in result.row("m1").error
     assert [r["status"] for r in make.results(out)] == ["ok", "error", "ok"]

@@ -28,7 +28,8 @@ TARGETS = {
     "mtsp": "mean gap <= 1 %, none above 3 % (60 s per instance)",
     "cetsp": "mean gap <= 2 %",
     "control": "planner t_f <= 1.01 x baseline (median), >= 100x less wall time",
-    "scaling": "2,000 targets x 10 vehicles <= 60 s and <= 2 GB; 10,000 targets <= 5 min",
+    "scaling": "100,000 targets x 50 vehicles: plan + verify <= 10 min and <= 8 GB; 10,000 x 20 "
+               "<= 60 s; 2,000 x 10 <= 15 s",
     "regimes": "median t_f <= 1.01 x the OC polish up to 40 targets, <= 1.02 x the best of many "
                "at 200; spread over seeds <= 2 % in every family",
     "firstrun": "a first run's t_f (empty numba cache) within the warm runs' run-to-run range; "
@@ -147,17 +148,21 @@ def summary(key: str, rows: list[dict]) -> dict:
             f"{max(r['cold_kernels_s']):.0f} s outside the limit" for r in done)
     if base == "scaling":
         orders = []
-        for field, label in (("wall_s", "plan+verify"), ("verify_s", "verify alone")):
-            points = [(r["size"], r[field]) for r in rows if r.get(field) and r["size"] >= 200]
-            if len({p[0] for p in points}) >= 2:
-                slope = np.polyfit(np.log([p[0] for p in points]),
-                                   np.log([p[1] for p in points]), 1)[0]
-                orders.append(f"{label} time ~ n^{slope:.2f}")
+        for layout in sorted({r.get("layout", "uniform") for r in rows}):
+            mine = [r for r in rows if r.get("layout", "uniform") == layout]
+            for field, label in (("wall_s", "plan+verify"), ("verify_s", "verify alone")):
+                points = [(r["size"], r[field]) for r in mine
+                          if r.get(field) and r["size"] >= 2000]
+                if len({p[0] for p in points}) >= 2:
+                    slope = np.polyfit(np.log([p[0] for p in points]),
+                                       np.log([p[1] for p in points]), 1)[0]
+                    orders.append(f"{layout} {label} time ~ n^{slope:.2f}")
         if orders:
             out["order"] = "; ".join(orders)
-        marks = [f"{r['size']} x {r['vehicles']}: {r['wall_s']:.1f} s, {r['peak_rss_mb']:.0f} MB"
+        marks = [f"{r['size']:,} x {r['vehicles']} {r.get('layout', 'uniform')}: "
+                 f"{r['wall_s']:.1f} s, {r['peak_rss_mb']:.0f} MB"
                  for r in rows if r.get("wall_s") and (r["size"], r["vehicles"]) in
-                 ((2000, 10), (10000, 20), (10000, 1))]
+                 ((2000, 10), (10000, 20), (100000, 50))]
         if marks:
             out["highlights"] = "; ".join(marks)
     if base == "control" and rows:
@@ -379,15 +384,16 @@ def _regimes_table(suite: dict) -> list[str]:
 
 
 def _scaling_table(suite: dict) -> list[str]:
-    header = ["targets", "vehicles", "plan+verify s", "peak RSS MB", "verify s",
+    header = ["targets", "vehicles", "layout", "plan+verify s", "peak RSS MB", "verify s",
               "verify peak MB", "t_f", "status"]
-    body = [[r["size"], r["vehicles"], r.get("wall_s"), r.get("peak_rss_mb"),
-             r.get("verify_s"), r.get("verify_peak_mb"), r.get("mission_time"), r["status"]]
-            for r in suite["rows"]]
+    body = [[r["size"], r["vehicles"], r.get("layout", "uniform"), r.get("wall_s"),
+             r.get("peak_rss_mb"), r.get("verify_s"), r.get("verify_peak_mb"),
+             r.get("mission_time"), r["status"]] for r in suite["rows"]]
     lines = _table(header, body)
     order = suite["summary"].get("order")
     if order:
-        lines += ["", f"Fitted growth (log-log slope over sizes >= 200): {order}."]
+        lines += ["", "Fitted growth (log-log slope over sizes >= 2,000, the vehicles growing "
+                  f"with the targets): {order}."]
     return lines
 
 

@@ -240,7 +240,8 @@ def _try_idling(mission: Mission, best: _Variant, seconds: float, rounds_after: 
         except InfeasibleError:
             continue
         if variant.result.mission_time < best.result.mission_time:
-            tours = [*variant.tours, Tour(idle.id, np.array([idle.start]))]
+            tours = sorted([*variant.tours, Tour(idle.id, np.array([idle.start]))],
+                           key=lambda tour: mission.vehicle_index[tour.vehicle_id])
             best = replace(variant, tours=tours,
                            result=verify(mission, {t.vehicle_id: t.points for t in tours}))
             callbacks.on_best(best.result.mission_time)

@@ -183,7 +183,7 @@ def _plan_command(args: argparse.Namespace) -> int:
     _check_geolocated(args, mission)
     params = PlannerParams(time_limit=args.time_limit, iterations=args.iterations,
                            seed=args.seed, loiter_radius=args.loiter_radius,
-                           keep_best_on_interrupt=args.keep_best)
+                           keep_best_on_interrupt=args.keep_best, polish=not args.no_polish)
     progress = None if args.quiet else PlanProgress()
     with progress or nullcontext():
         if args.confidence is None:
@@ -444,6 +444,9 @@ def build_parser() -> argparse.ArgumentParser:
     plan_parser.add_argument("--keep-best", action="store_true",
                              help="on Ctrl-C, write the best verified plan found so far (if "
                              "there is one) instead of nothing")
+    plan_parser.add_argument("--no-polish", action="store_true",
+                             help="skip the polish on the information yields (IPOPT), which "
+                             "re-optimises the turning points of missions up to 50 targets")
     plan_parser.add_argument("--no-picture", action="store_true", help="skip plan.png")
     _report_argument(plan_parser)
     _altitude_argument(plan_parser)

@@ -68,3 +68,20 @@ def test_a_simulation_row_takes_replan_budgets():
                              "s,t.csv,v.csv,simulate,1.5,40\n", ".", "study.csv")
     assert (item.replan_time_limit, item.replan_iterations) == (1.5, 40)
     assert (item.time_limit, item.iterations) == (None, None)
+
+
+def test_a_row_may_place_its_metric_files_on_the_earth(tmp_path):
+    """origin_lat, origin_lon (or crs) are the plan command's --origin (--crs) per mission;
+    half an origin, a latitude beyond 90 degrees, or an origin with a crs is located."""
+    header = "name,targets,vehicles,origin_lat,origin_lon,crs\n"
+    a, b, c = parse_manifest(header + "a,t.csv,v.csv,51.4,3.05,\nb,t.csv,v.csv,,,EPSG:32631\n"
+                             "c,t.csv,v.csv,,,\n", tmp_path, "m.csv")
+    assert (a.origin, a.crs) == ((51.4, 3.05), None)
+    assert (b.origin, b.crs) == (None, "EPSG:32631") and (c.origin, c.crs) == (None, None)
+    for row, column in (("a,t.csv,v.csv,51.4,,", "origin_lon"),
+                        ("a,t.csv,v.csv,91,3,", "origin_lat"),
+                        ("a,t.csv,v.csv,51.4,3.05,EPSG:32631", "crs")):
+        with pytest.raises(InputError) as caught:
+            parse_manifest(header + row + "\n", tmp_path, "m.csv")
+        assert (caught.value.file, caught.value.line, caught.value.column) == ("m.csv", 2,
+                                                                              column)

@@ -275,3 +275,29 @@ def test_shared_inputs_travel_once_and_missions_go_in_windows(cluster, tmp_path,
     assert result.counts() == {"ok": 10}
     assert sorted(watch.inputs.values()) == [1, 1, 1]
     assert 1 <= watch.most <= 4
+
+
+def test_a_mission_placed_by_its_row_gets_its_geographic_outputs(cluster, tmp_path, make):
+    """A manifest row's origin places its metric files on the Earth: that mission's plan
+    carries the frame and its autopilot files; the row without one stays local; and a
+    changed origin is a new result on resume (the fingerprint holds it)."""
+    _, client = cluster
+    make.mission(tmp_path / "m", seed=90, n=2)
+    manifest = make.manifest(tmp_path / "manifest.csv",
+                             ["geo,m/targets.csv,m/vehicles.csv,0,30,10,51.4,3.05",
+                              "local,m/targets.csv,m/vehicles.csv,0,30,10,,"],
+                             header="name,targets,vehicles,seed,time_limit,iterations,"
+                                    "origin_lat,origin_lon")
+    out = tmp_path / "out"
+    result = run(read_manifest(manifest), client, out=out, pictures=False)
+    assert result.counts() == {"ok": 2}
+    geo = json.loads((out / "geo" / "plan.json").read_text())
+    assert geo["frame"] is not None and abs(geo["frame"]["lat"] - 51.4) < 1e-9
+    assert sorted(p.name for p in (out / "geo").glob("*.plan")) == ["v1.plan", "v2.plan"]
+    assert json.loads((out / "local" / "plan.json").read_text())["frame"] is None
+    assert not list((out / "local").glob("*.plan"))
+    moved = manifest.read_text().replace("51.4,3.05", "51.5,3.05")
+    manifest.write_text(moved)
+    again = run(read_manifest(manifest), client, out=out, pictures=False)
+    assert json.loads((out / "geo" / "plan.json").read_text())["frame"]["lat"] > 51.45
+    assert again.row("local").mission_time == result.row("local").mission_time

@@ -20,7 +20,8 @@ __all__ = ["KINDS", "MANIFEST_COLUMNS", "DEFAULT_TIME_LIMIT", "DEFAULT_REPLAN_TI
 
 KINDS = ("plan", "simulate")
 MANIFEST_COLUMNS = ("name", "targets", "vehicles", "sensor", "seed", "time_limit", "kind",
-                    "iterations", "runs", "replan_time_limit", "replan_iterations")
+                    "iterations", "runs", "replan_time_limit", "replan_iterations",
+                    "origin_lat", "origin_lon", "crs")
 MANIFEST_REQUIRED = ("name", "targets", "vehicles")
 # Budgets where neither the manifest nor the caller gives one: the plan command's for a plan
 # (seconds of the whole plan), the simulate command's for each (re-)plan of a simulation.
@@ -36,7 +37,8 @@ _RESERVED = {"results.csv", "summary.png"}
 class BatchItem:
     """One mission of a batch. A plan's budget is time_limit/iterations, a simulation's that
     of each (re-)plan, replan_time_limit/replan_iterations; None: the run's (or the
-    default)."""
+    default). `origin` (lat, lon) or `crs` place metric files on the Earth, as the plan
+    command's --origin and --crs do."""
 
     name: str
     targets: Path
@@ -49,6 +51,8 @@ class BatchItem:
     runs: int = 1
     replan_time_limit: float | None = None
     replan_iterations: int | None = None
+    origin: tuple[float, float] | None = None
+    crs: str | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _NAME.fullmatch(self.name) or \
@@ -84,6 +88,13 @@ class BatchItem:
                 if getattr(self, column) is not None:
                     raise InputError(f"{column} is for kind=simulate; a plan's budget is "
                                      f"{column.removeprefix('replan_')}", column=column)
+        if self.origin is not None:
+            lat, lon = self.origin
+            if not (abs(lat) <= 90 and abs(lon) <= 180):
+                raise InputError(f"origin must lie within +-90 degrees of latitude and +-180 "
+                                 f"of longitude, got {lat!r}, {lon!r}", column="origin_lat")
+            if self.crs is not None:
+                raise InputError("give origin_lat, origin_lon or crs, not both", column="crs")
         if self.runs < 1:
             raise InputError(f"runs must be >= 1, got {self.runs!r}", column="runs")
         if self.seed < 0:
@@ -106,6 +117,10 @@ def parse_manifest(text: str, base: str | Path, file: str = "<manifest>") -> lis
         seconds = {column: cells.number(column, optional=True, check=lambda v: v > 0,
                                         rule="> 0")
                    for column in ("time_limit", "replan_time_limit")}
+        degrees = [cells.number(column, optional=True) for column in ("origin_lat", "origin_lon")]
+        if (degrees[0] is None) != (degrees[1] is None):
+            raise cells.error("origin_lat and origin_lon go together (give both or neither)",
+                              "origin_lat" if degrees[0] is None else "origin_lon")
         try:
             item = BatchItem(
                 values["name"],
@@ -117,6 +132,8 @@ def parse_manifest(text: str, base: str | Path, file: str = "<manifest>") -> lis
                 iterations=cells.whole("iterations", low=1),
                 runs=cells.whole("runs", low=1) or 1,
                 replan_iterations=cells.whole("replan_iterations", low=1),
+                origin=None if degrees[0] is None else (degrees[0], degrees[1]),
+                crs=values.get("crs") or None,
                 **seconds,
             )
         except InputError as error:

@@ -264,7 +264,7 @@ def _task(item: BatchItem, *, time_limit: float | None, replan_time_limit: float
         replan_iterations=None if plan else (item.replan_iterations
                                              or DEFAULT_REPLAN_ITERATIONS),
         targets_file=str(item.targets), vehicles_file=str(item.vehicles), files=files,
-        pictures=pictures)
+        pictures=pictures, origin=item.origin, crs=item.crs)
 
 
 def _written(row: BatchRow, folder: Path, files: dict[str, bytes]) -> BatchRow:

@@ -45,14 +45,17 @@ class Task:
     vehicles_file: str
     files: bool  # send the output files back
     pictures: bool
+    origin: tuple[float, float] | None = None  # where metric files lie on the Earth
+    crs: str | None = None
 
 
 def fingerprint(task: Task, targets_sha256: str, vehicles_sha256: str) -> str:
     """Hash of everything that decides a mission's result: its settings and its inputs'
     contents (by their SHA-256)."""
+    placed = [] if task.origin is None and task.crs is None else [task.origin, task.crs]
     content = json.dumps([task.kind, task.sensor, task.seed, task.time_limit, task.iterations,
                           task.runs, task.replan_time_limit, task.replan_iterations,
-                          targets_sha256, vehicles_sha256])
+                          targets_sha256, vehicles_sha256, *placed])
     return hashlib.sha256(content.encode("utf-8")).hexdigest()[:16]
 
 
@@ -79,7 +82,7 @@ def run_task(task: Task, targets_text: str, vehicles_text: str) -> dict:
     try:
         mission = parse_mission(targets_text, vehicles_text, targets_file=task.targets_file,
                                 vehicles_file=task.vehicles_file, sensor=task.sensor,
-                                name=task.name)
+                                name=task.name, origin=task.origin, crs=task.crs)
         outcome["targets"] = len(mission.targets)
         with tempfile.TemporaryDirectory(prefix="tourplan-batch-") as scratch:
             folder = Path(scratch) / "out"

@@ -31,6 +31,10 @@ MAX_COORDINATE = 1e12
 # w / V outside this range makes the information rates (w k^4 / r^4 and what they integrate
 # to) overflow or vanish in float64 for ordinary k and distances: almost always a unit mistake.
 GAIN_RANGE = (1e-100, 1e100)
+# A path's first point (and a fixed end's last) may miss its vehicle's start (end) by this
+# much, relative to the mission's extent (`Mission.scale`): written numbers are exact, a
+# user's own file may round.
+PATH_END_TOLERANCE = 1e-6
 
 
 def _finite(value: float, name: str) -> float:

@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 
 from .errors import InputError
 from .geometry.polyline import path_length, segment_lengths
-from .mission import Mission, Sensor
+from .mission import PATH_END_TOLERANCE, Mission, Sensor
 from .sensing import (
     kernel_arrays,
     paired_segment_integrals,
@@ -165,7 +165,7 @@ def verify(mission: Mission, paths: Mapping[str, np.ndarray]) -> Verification:
     unknown = sorted(set(paths) - set(mission.vehicle_index))
     if unknown:
         raise InputError(f"path for unknown vehicle {unknown[0]!r}", column="vehicle")
-    tolerance = 1e-6 * mission.scale
+    tolerance = PATH_END_TOLERANCE * mission.scale
     lengths = np.zeros(len(mission.vehicles))
     polylines = []
     end_errors = []

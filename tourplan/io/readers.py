@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import InputError
 from ..geography import MAX_FRAME_RADIUS, GeoFrame, crs_to_lonlat, projected_crs
 from ..geometry.polyline import segment_lengths
-from ..mission import MAX_COORDINATE, Mission, Sensor, Target, Vehicle
+from ..mission import MAX_COORDINATE, PATH_END_TOLERANCE, Mission, Sensor, Target, Vehicle
 from .csv_table import Cells, Row, records
 
 if TYPE_CHECKING:
@@ -64,9 +64,6 @@ MAX_FILE_BYTES = 128 * 1024 * 1024
 # Coordinates (metres) and visibilities k (metres) outside these ranges are refused: they are
 # unit mistakes, and k^4 / r^4 would leave float64's range (1e-308 .. 1e308) in the verifier.
 K_RANGE = (1e-12, 1e12)
-# A path's first point may miss its vehicle's start by this much, relative to the mission's
-# extent (written numbers are exact; a user's own file may round).
-START_TOLERANCE = 1e-6
 
 
 def read_text(path: str | Path, *, regular_only: bool = False) -> str:
@@ -470,7 +467,7 @@ def parse_waypoints(text: str, mission: Mission, file: str = "<waypoints>"
         points = np.array([(x, y) for _, x, y, _, _ in rows])
         vehicle = mission.vehicles[mission.vehicle_index[vehicle_id]]
         offset = points[0] - vehicle.start
-        if np.hypot(*offset) > START_TOLERANCE * mission.scale:
+        if np.hypot(*offset) > PATH_END_TOLERANCE * mission.scale:
             columns = ("x", "y") if entries[0][2] is not None else ("lon", "lat")
             raise InputError(
                 f"the path of vehicle {vehicle_id!r} starts at ({points[0][0]:g}, "

@@ -155,9 +155,7 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> 
             number -= 1
             break  # no time for another variant
         callbacks.on_phase(f"routing and repairing, variant {number}/{len(shrinks)}")
-        routing_stop = (Stop(seconds=max(1e-3, min(each, stop.remaining_seconds())))
-                        if stop.clocked else
-                        Stop(iterations=ROUTING_ITERATIONS_PER_ITERATION * params.iterations))
+        routing_stop = _routing_stop(stop, params, each)
         try:
             variant = _plan_variant(mission, initial, disks.radii, shrink, routing_stop,
                                     stop, params)
@@ -231,9 +229,7 @@ def _try_idling(mission: Mission, best: _Variant, seconds: float, rounds_after: 
         callbacks.on_phase(f"routing and repairing, variant {number} (without {idle.id})")
         rest = mission.replace(vehicles=tuple(v for v in fleet if v is not idle))
         pass_radii = visibility_disks(rest).radii
-        routing_stop = (Stop(seconds=max(1e-3, min(seconds, stop.remaining_seconds())))
-                        if stop.clocked else
-                        Stop(iterations=ROUTING_ITERATIONS_PER_ITERATION * params.iterations))
+        routing_stop = _routing_stop(stop, params, seconds)
         try:
             variant = _plan_variant(rest, initial_state(rest, pass_radii, params.loiter_radius),
                                     pass_radii, best.shrink, routing_stop, stop, params)
@@ -246,6 +242,14 @@ def _try_idling(mission: Mission, best: _Variant, seconds: float, rounds_after: 
                            result=verify(mission, {t.vehicle_id: t.points for t in tours}))
             callbacks.on_best(best.result.mission_time)
     return best, number
+
+
+def _routing_stop(stop: Stop, params: PlannerParams, seconds: float) -> Stop:
+    """One variant's routing budget: `seconds` of what is left of the clock, or under an
+    iteration budget ROUTING_ITERATIONS_PER_ITERATION rounds per planner iteration."""
+    if stop.clocked:
+        return Stop(seconds=max(1e-3, min(seconds, stop.remaining_seconds())))
+    return Stop(iterations=ROUTING_ITERATIONS_PER_ITERATION * params.iterations)
 
 
 def _within_range(tours: list[Tour] | tuple[Tour, ...]) -> bool:

@@ -113,25 +113,33 @@ def read_best_known(family: str) -> list[BestKnown]:
 
 
 def mtsp_references() -> list[BestKnown]:
-    """The min-max mTSP rows of `mtsp/best_known.csv` (instances, files), each with the value
-    of LKH-3's tour from `mtsp/lkh3/best_known.csv` wherever that has the (instance, m): the
-    strongest published tours, re-evaluated with real-valued distances (data README, 4)."""
+    """The min-max mTSP rows: those of `mtsp/best_known.csv` (instances, files), each with the
+    value of LKH-3's tour from `mtsp/lkh3/best_known.csv` wherever that has the (instance, m):
+    the strongest published tours, re-evaluated with real-valued distances (data README, 4);
+    then LKH-3's rows the older file lacks (e.g. kroA200 m = 15, pcb1173 m = 50), read from the
+    instance file of the same instance at another m (the coordinates do not depend on m)."""
     older = read_best_known("mtsp")
     path = data_dir() / "mtsp" / "lkh3" / "best_known.csv"
     if not path.exists():
         return older
     with path.open(newline="", encoding="utf-8") as handle:
         lkh3 = {(r["instance"].lower(), int(r["m"])): r for r in csv.DictReader(handle)}
+    files = {entry.instance.lower(): entry for entry in older}
     rows = []
     for entry in older:
-        best = lkh3.get((entry.instance.lower(), entry.m))
-        if best is not None:
-            entry = BestKnown(entry.instance, entry.m, float(best["lkh3_longest_tour"]),
-                              f"LKH-3 min-max tour mtsp/lkh3/{best['tour_file']} "
-                              "(Helsgaun 2017), re-evaluated with real-valued distances",
-                              "published tour, verified", entry.file)
-        rows.append(entry)
+        best = lkh3.pop((entry.instance.lower(), entry.m), None)
+        rows.append(entry if best is None else _lkh3_entry(best, entry))
+    for (name, _), best in lkh3.items():
+        if name in files:
+            rows.append(_lkh3_entry(best, files[name]))
     return rows
+
+
+def _lkh3_entry(best: dict[str, str], same_instance: BestKnown) -> BestKnown:
+    return BestKnown(same_instance.instance, int(best["m"]), float(best["lkh3_longest_tour"]),
+                     f"LKH-3 min-max tour mtsp/lkh3/{best['tour_file']} "
+                     "(Helsgaun 2017), re-evaluated with real-valued distances",
+                     "published tour, verified", same_instance.file)
 
 
 def euclid_matrix(points: np.ndarray) -> np.ndarray:

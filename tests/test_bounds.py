@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import os
 
 import numpy as np
@@ -9,8 +10,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from benchmarks.instances import data_dir, nint_matrix, read_best_known, tsp_instance
 from tourplan import Mission, Sensor, Target, Vehicle
 from tourplan.bounds import LowerBound, lower_bound
+from tourplan.bounds.trees import held_karp_bound, spanning_tree
 from tourplan.errors import InfeasibleError
 from tourplan.planner import plan
 from tourplan.sensing import segment_integrals
@@ -161,3 +164,46 @@ def test_a_vehicle_on_its_only_target_has_a_zero_bound_found_at_once(sensor):
     mission = Mission((Target("a", 0.0, 0.0, k=1.0, info=1.0),),
                       (Vehicle("v", 0.0, 0.0, speed=1.0, bandwidth=1.0),), sensor)
     assert lower_bound(mission).seconds == 0.0
+
+
+def _shortest_cycle(weights: np.ndarray) -> float:
+    """The least Hamiltonian cycle by trying every order of nodes 1..n-1 after node 0."""
+    n = len(weights)
+    return min(float(weights[[0, *order], [*order, 0]].sum())
+               for order in itertools.permutations(range(1, n)))
+
+
+@PROPERTY
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 8), metric=st.booleans())
+def test_held_karp_bound_never_exceeds_the_shortest_cycle(seed, n, metric):
+    """Random symmetric weights (Euclidean, or arbitrary with ties and zeros, no triangle
+    inequality): the bound is at most the brute-force optimum and at least the MST."""
+    rng = np.random.default_rng(seed)
+    if metric:
+        points = rng.uniform(0.0, 100.0, (n, 2))
+        weights = np.hypot(*(points[:, None] - points[None]).transpose(2, 0, 1))
+    else:
+        weights = np.maximum(0.0, rng.integers(-3, 10, (n, n)).astype(float))
+        weights = np.triu(weights, 1) + np.triu(weights, 1).T
+    bound = held_karp_bound(weights)
+    tree = spanning_tree(weights, np.zeros(n))[0]
+    assert tree - 1e-9 <= bound <= _shortest_cycle(weights) * (1 + 1e-12) + 1e-12
+
+
+def test_held_karp_bound_is_the_optimum_on_a_convex_polygon():
+    """Points on a circle: the polygon is optimal and a 1-tree reaches it (0.01 %)."""
+    angles = np.sort(np.random.default_rng(2).uniform(0.0, 2 * np.pi, 40))
+    points = np.column_stack([np.cos(angles), np.sin(angles)]) * 50.0
+    weights = np.hypot(*(points[:, None] - points[None]).transpose(2, 0, 1))
+    polygon = float(np.hypot(*np.diff(np.vstack([points, points[:1]]), axis=0).T).sum())
+    assert polygon * (1 - 1e-4) <= held_karp_bound(weights) <= polygon * (1 + 1e-12)
+
+
+@pytest.mark.skipif(not data_dir().is_dir(), reason=f"benchmark data not found at {data_dir()}")
+@pytest.mark.parametrize("name", ["eil51", "kroA100", "pcb442"])
+def test_held_karp_bound_is_within_two_percent_of_the_tsplib_optimum(name):
+    """TSPLIB nint matrices: below the proven optimum and within 2 % of it (Held-Karp's
+    published values: 422.5 for eil51, 20936.5 for kroA100, 1.6 % below)."""
+    optimum = {e.instance: e.value for e in read_best_known("tsplib")}[name]
+    bound = held_karp_bound(nint_matrix(tsp_instance(name).points))
+    assert 0.98 * optimum <= bound <= optimum

@@ -31,9 +31,12 @@ from scipy.spatial import cKDTree
 
 from ..mission import Mission
 
-__all__ = ["PathGraph"]
+__all__ = ["PathGraph", "held_karp_bound", "spanning_tree"]
 
 _NEIGHBOURS = 8  # exact neighbours per target in the sparse bound; farther ones are bounded
+_CYCLE_AIM = 1.05  # Polyak steps aim this far above the best 1-tree value so far
+_CYCLE_PATIENCE = 20  # 1-tree steps without improvement before the step is halved
+_CYCLE_SMALLEST_STEP = 1e-4
 
 
 class PathGraph:
@@ -105,6 +108,55 @@ class PathGraph:
         degrees[self.targets] += chosen
         value = total + float(on_targets @ chosen) - float(multipliers @ self.budgets)
         return value, degrees - self.budgets
+
+
+def held_karp_bound(weights: np.ndarray, *, iterations: int = 1000) -> float:
+    """A lower bound on the cost of every Hamiltonian cycle on symmetric `weights` (n x n):
+    the best Lagrangian 1-tree value over at most `iterations` subgradient steps (Held and
+    Karp 1971).
+
+    A 1-tree is a spanning tree of nodes 1..n-1 plus two edges from node 0; a Hamiltonian
+    cycle is one in which every node has degree 2. So for any penalties p (any sign) a
+    cycle's cost is sum over its edges of (w_uv + p_u + p_v) - 2 sum p, at least the least
+    1-tree under the penalised weights minus 2 sum p. Every iterate is therefore a bound,
+    with no triangle inequality needed; the best is returned. Steps: p += t (degree - 2),
+    Polyak t towards 5 % above the best value so far, halved after stalls. Each is one
+    O(n^2) spanning tree (`spanning_tree`). n = 2: the cycle is the edge twice; n < 2: 0."""
+    weights = np.asarray(weights, dtype=float)
+    n = len(weights)
+    if n < 3:
+        return 2.0 * float(weights[0, 1]) if n == 2 else 0.0
+    rest = np.ascontiguousarray(weights[1:, 1:])
+    penalties = np.zeros(n)
+    best, scale, idle = -np.inf, 2.0, 0
+    for _ in range(iterations):
+        value, degrees = _one_tree(weights, rest, penalties)
+        if value > best:
+            best, idle = value, 0
+        else:
+            idle += 1
+            if idle >= _CYCLE_PATIENCE:
+                scale, idle = 0.5 * scale, 0
+                if scale < _CYCLE_SMALLEST_STEP:
+                    break
+        slack = degrees - 2.0
+        norm = float(slack @ slack)
+        if norm == 0.0:
+            break  # the 1-tree is a cycle: the optimum itself
+        penalties += scale * (_CYCLE_AIM * best - value) / norm * slack
+    return float(best)
+
+
+def _one_tree(weights: np.ndarray, rest: np.ndarray, penalties: np.ndarray
+              ) -> tuple[float, np.ndarray]:
+    """The least 1-tree under w_uv + p_u + p_v, minus 2 sum p; and every node's degree."""
+    total, inner = spanning_tree(rest, penalties[1:])
+    joins = weights[0, 1:] + penalties[1:]
+    two = np.argpartition(joins, 1)[:2]
+    degrees = np.concatenate([[2.0], inner])
+    degrees[two + 1] += 1.0
+    value = total + float(joins[two].sum()) + 2.0 * penalties[0] - 2.0 * float(penalties.sum())
+    return value, degrees
 
 
 def _distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:

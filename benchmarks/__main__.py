@@ -1,8 +1,9 @@
 """`python -m benchmarks SUITE ...`: run benchmark suites, write results.json, RESULTS.md, PNGs.
 
 Suites: tsp, mtsp, cetsp, control, scaling, regimes, firstrun, verify, or `all` (each with its
-default instances and time limits); `report` only regenerates RESULTS.md and the plots from
-results.json.
+default instances and time limits); mtspbound stores the certified lower bound of the mtsp
+rows, which the report joins to every mtsp table; `report` only regenerates RESULTS.md and the
+plots from results.json.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from .report import environment, load_results, store_suite, write_markdown, writ
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_LIMITS = {"tsp": 10.0, "mtsp": 60.0, "cetsp": 10.0, "control": 0.5, "scaling": 10.0,
-                  "regimes": 10.0, "firstrun": 5.0, "verify": 0.0}
+                  "regimes": 10.0, "firstrun": 5.0, "verify": 0.0, "mtspbound": 0.0}
 
 
 def _say(message: str) -> None:
@@ -28,8 +29,8 @@ def _say(message: str) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
-    parser.add_argument("suite", choices=["tsp", "mtsp", "cetsp", "control", "scaling",
-                                          "regimes", "firstrun", "verify", "all",
+    parser.add_argument("suite", choices=["tsp", "mtsp", "mtspbound", "cetsp", "control",
+                                          "scaling", "regimes", "firstrun", "verify", "all",
                                           "report"])
     parser.add_argument("--time-limit", type=float, default=None,
                         help="seconds per instance and solver (default per suite: "
@@ -37,7 +38,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--instances", default=None,
                         help="comma-separated instance names (default: the suite's set)")
     parser.add_argument("--m", default=None, help="mtsp: comma-separated vehicle counts")
-    parser.add_argument("--max-nodes", type=int, default=250, help="mtsp: skip larger")
+    parser.add_argument("--max-nodes", type=int, default=250,
+                        help="mtsp, mtspbound: skip larger")
+    parser.add_argument("--iterations", type=int, default=1000,
+                        help="mtspbound: Held-Karp subgradient steps per row")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--count", type=int, default=20, help="control: number of missions")
     parser.add_argument("--sizes", default=None,
@@ -77,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
     results_path = args.out / "results.json"
-    suites = (["tsp", "mtsp", "cetsp", "control", "scaling"] if args.suite == "all"
+    suites = (["tsp", "mtsp", "mtspbound", "cetsp", "control", "scaling"]
+              if args.suite == "all"
               else [] if args.suite == "report" else [args.suite])
     names = args.instances.split(",") if args.instances else None
     for suite in suites:
@@ -97,18 +102,22 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_suite(suite: str, args: argparse.Namespace, names: list[str] | None,
                limit: float) -> tuple[list[dict], dict]:
-    if suite in ("tsp", "mtsp", "cetsp"):
+    if suite in ("tsp", "mtsp", "cetsp", "mtspbound"):
         from . import routing_suites as rs
 
+        if suite == "mtspbound":
+            return rs.run_mtsp_bounds(instances=names, ms=_vehicle_counts(args),
+                                      max_nodes=args.max_nodes, iterations=args.iterations,
+                                      report=_say)
         if suite == "tsp":
             return rs.run_tsp(instances=names, time_limit=limit, seed=args.seed,
                               reference=not args.no_reference, commit=args.routing_commit,
                               report=_say)
         if suite == "mtsp":
-            ms = [int(m) for m in args.m.split(",")] if args.m else None
-            return rs.run_mtsp(instances=names, ms=ms, time_limit=limit, seed=args.seed,
-                               reference=not args.no_reference, commit=args.routing_commit,
-                               max_nodes=args.max_nodes, report=_say)
+            return rs.run_mtsp(instances=names, ms=_vehicle_counts(args), time_limit=limit,
+                               seed=args.seed, reference=not args.no_reference,
+                               commit=args.routing_commit, max_nodes=args.max_nodes,
+                               report=_say)
         return rs.run_cetsp(instances=names, time_limit=limit, seed=args.seed,
                             commit=args.routing_commit, report=_say)
     if suite == "regimes":
@@ -138,6 +147,10 @@ def _run_suite(suite: str, args: argparse.Namespace, names: list[str] | None,
 
         return run_verify_scaling(sizes=sizes, dense=args.dense, report=_say)
     return run_scaling(sizes=sizes, time_limit=limit, seed=args.seed, report=_say)
+
+
+def _vehicle_counts(args: argparse.Namespace) -> list[int] | None:
+    return [int(m) for m in args.m.split(",")] if args.m else None
 
 
 def _notes() -> dict[str, str]:

@@ -25,7 +25,8 @@ HERE = Path(__file__).resolve().parent
 
 TARGETS = {
     "tsp": "mean gap <= 0.3 %, none above 1 % (10 s per instance)",
-    "mtsp": "mean gap <= 1 %, none above 3 % (60 s per instance)",
+    "mtsp": "mean gap <= 0.5 %, none above 2 % against LKH-3 (60 s per instance, up to 250 "
+            "nodes)",
     "cetsp": "mean gap <= 2 %",
     "control": "planner t_f <= 1.01 x baseline (median), >= 100x less wall time",
     "scaling": "100,000 targets x 50 vehicles: plan + verify <= 10 min and <= 8 GB; 10,000 x 20 "
@@ -203,25 +204,61 @@ def _table(header: list[str], rows: list[list[object]]) -> list[str]:
     return lines
 
 
-def _routing_table(key: str, suite: dict) -> list[str]:
+def _routing_table(key: str, suite: dict, bounds: dict | None = None) -> list[str]:
+    """The rows with their gap to the reference; plain OR-Tools where it ran; the certified
+    lower bound and gap (ours / bound - 1) where `bounds` has the (instance, m)."""
     rows = suite["rows"]
     plain = any(r.get("ortools") is not None for r in rows)
+    bounds = bounds or {}
+    bounded = any(_bound_of(r, bounds) is not None for r in rows)
     header = ["instance", "n", "m", "reference", "tourplan", "gap %", "wall s"]
     if plain:
         header += ["plain OR-Tools", "gap %", "wall s"]
+    if bounded:
+        header += ["lower bound", "certified gap %"]
     body = []
     for r in rows:
         line = [r["instance"], r["size"], r["vehicles"], r["reference"], r["ours"],
                 r["gap_pct"], r["wall_s"]]
         if plain:
             line += [r.get("ortools"), r.get("ortools_gap_pct"), r.get("ortools_wall_s")]
+        if bounded:
+            bound = _bound_of(r, bounds)
+            line += [bound, None if bound is None else _certified_gap(r["ours"], bound)]
         body.append(line)
     s = suite["summary"]
-    body.append(["**mean**", "", "", "", "", s.get("mean_gap_pct"), ""]
-                + (["", s.get("ortools_mean_gap_pct"), ""] if plain else []))
-    body.append(["**max**", "", "", "", "", s.get("max_gap_pct"), ""]
-                + (["", s.get("ortools_max_gap_pct"), ""] if plain else []))
+    certified = _certified_gaps(rows, bounds)
+    for label, field, pick in (("mean", "mean_gap_pct", statistics.fmean),
+                               ("max", "max_gap_pct", max)):
+        line = [f"**{label}**", "", "", "", "", s.get(field), ""]
+        if plain:
+            line += ["", s.get(f"ortools_{field}"), ""]
+        if bounded:
+            line += ["", pick(certified)]
+        body.append(line)
     return _table(header, body)
+
+
+def _bound_of(row: dict, bounds: dict) -> float | None:
+    found = bounds.get((row["instance"], row["vehicles"]))
+    return None if found is None else found["lower_bound"]
+
+
+def _certified_gap(value: float, bound: float) -> float:
+    return 100.0 * (value / bound - 1.0)
+
+
+def _certified_gaps(rows: list[dict], bounds: dict) -> list[float]:
+    """ours / lower bound - 1 (in %) of the rows that have a bound."""
+    return [_certified_gap(r["ours"], b) for r in rows
+            if (b := _bound_of(r, bounds)) is not None]
+
+
+def _mtsp_bounds(suites: dict) -> dict:
+    """The `mtspbound` rows by (instance, m), with the bound's commit and settings."""
+    stored = suites.get("mtspbound")
+    return {} if stored is None else {(r["instance"], r["vehicles"]): r
+                                      for r in stored["rows"]}
 
 
 def _header(suite: dict) -> list[str]:
@@ -247,12 +284,17 @@ def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = Non
              "conventions). Gaps are (ours - reference) / reference.", ""]
     if "intro" in notes:
         lines += [notes["intro"], ""]
+    bounds = _mtsp_bounds(suites)
     summary_rows = []
     for key in TITLES:
         if key in suites:
             s = suites[key]["summary"]
-            summary_rows.append([TITLES[key].split(" (")[0], TARGETS[key],
-                                 _summary_text(key, s)])
+            text = _summary_text(key, s)
+            certified = _certified_gaps(suites[key]["rows"], bounds) if key == "mtsp" else []
+            if certified:
+                text += (f"; certified gap (ours / lower bound - 1): mean "
+                         f"{_fmt(statistics.fmean(certified))} %, max {_fmt(max(certified))} %")
+            summary_rows.append([TITLES[key].split(" (")[0], TARGETS[key], text])
     if summary_rows:
         lines += ["## Summary", ""] + _table(["suite", "target", "measured"], summary_rows)
         lines.append("")
@@ -265,8 +307,10 @@ def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = Non
         if key in notes:
             lines += [notes[key], ""]
         if key in ("tsp", "mtsp", "cetsp"):
-            lines += _routing_table(key, suite)
+            lines += _routing_table(key, suite, bounds if key == "mtsp" else None)
             lines += ["", f"![gaps]({key}_gaps.png)", ""]
+            if key == "mtsp" and "mtspbound" in suites:
+                lines += _bound_note(suites["mtspbound"])
         elif key == "control":
             lines += _control_table(suite) + [""]
         elif key == "scaling":
@@ -278,10 +322,42 @@ def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = Non
         elif key == "verify":
             lines += _verify_table(suite, suites.get("verify_dense")) + [""]
         for other in sorted(k for k in suites if k.startswith(key + "@")):
-            lines += _before_after(key, other, suites)
+            if key in ("tsp", "mtsp", "cetsp") and not _shares_rows(suite, suites[other]):
+                lines += _labelled_run(key, other, suites, notes,
+                                       bounds if key == "mtsp" else None)
+            else:
+                lines += _before_after(key, other, suites)
     # Sections that other tools keep in the same file, between <!-- name:start/end --> marks.
     kept = _foreign_blocks(path.read_text()) if path.exists() else []
     path.write_text("\n".join(lines) + "\n" + "".join(f"\n{block}\n" for block in kept))
+
+
+def _bound_note(stored: dict) -> list[str]:
+    env = stored["environment"]
+    settings = "; ".join(f"{k}: {v}" for k, v in stored["settings"].items())
+    return [f"*Lower bounds: `python -m benchmarks mtspbound` at commit {env['commit']}, "
+            f"{env['date']} ({settings}); a deterministic function of the instance and m, "
+            "joined to the rows by (instance, m).*", ""]
+
+
+def _shares_rows(suite: dict, other: dict) -> bool:
+    ours = {(r["instance"], r["vehicles"]) for r in suite["rows"]}
+    return any((r["instance"], r["vehicles"]) in ours for r in other["rows"])
+
+
+def _labelled_run(key: str, other: str, suites: dict, notes: dict[str, str],
+                  bounds: dict | None) -> list[str]:
+    """A labelled run on other instances than the suite's own (e.g. larger ones): its own
+    table, header and notes (`## suite@label` in notes.md)."""
+    stored = suites[other]
+    label = other.split("@", 1)[1]
+    limit = stored["settings"].get("time_limit_s")
+    out = [f"### `{label}`: {stored['summary']['instances']} more rows"
+           + (f" at {limit:g} s" if limit is not None else ""), ""]
+    out += _header(stored)
+    if other in notes:
+        out += [notes[other], ""]
+    return out + _routing_table(key, stored, bounds) + [""]
 
 
 def _foreign_blocks(text: str) -> list[str]:

@@ -36,10 +36,11 @@ from .instances import (
     read_best_known,
     tsp_instance,
 )
+from .mtsp_bound import min_max_lower_bound
 from .reference import ortools_routes
 
 __all__ = ["TSP_DEFAULT", "MTSP_DEFAULT", "CETSP_DEFAULT", "routing_module", "warm_up", "run_tsp",
-           "run_mtsp", "run_cetsp", "segment_distances"]
+           "run_mtsp", "run_mtsp_bounds", "run_cetsp", "segment_distances"]
 
 Report = Callable[[str], None]
 
@@ -242,6 +243,37 @@ def run_mtsp(*, instances: list[str] | None, ms: list[int] | None, time_limit: f
                              "instance and m, else mtsp/best_known.csv",
                 "plain_ortools_costs": "distances x 1000, rounded; objective recomputed in "
                                        "floating point"}
+    return rows, settings
+
+
+def run_mtsp_bounds(*, instances: list[str] | None, ms: list[int] | None, max_nodes: int,
+                    iterations: int, report: Report) -> tuple[list[dict], dict]:
+    """The certified lower bound (`mtsp_bound.min_max_lower_bound`) of every min-max row that
+    `run_mtsp` would run: a deterministic function of the instance and m, stored apart so the
+    report joins it to any mtsp run by (instance, m)."""
+    entries = _pick(mtsp_references(), instances or MTSP_DEFAULT, lambda e: e.instance)
+    if ms:
+        entries = [e for e in entries if e.m in ms]
+    rows = []
+    for number, entry in enumerate(entries, 1):
+        instance = mtsp_instance(entry)
+        if len(instance.points) > max_nodes:
+            continue
+        began = time.perf_counter()
+        bound = min_max_lower_bound(euclid_matrix(instance.points), entry.m,
+                                    iterations=iterations)
+        wall = time.perf_counter() - began
+        rows.append({"instance": entry.instance, "size": len(instance.points),
+                     "vehicles": entry.m, **bound, "reference": entry.value,
+                     "reference_over_bound_pct": _gap(entry.value, bound["lower_bound"]),
+                     "wall_s": wall})
+        report(f"mtspbound {number}/{len(entries)} {entry.instance} m={entry.m}: "
+               f"{bound['lower_bound']:.2f} (reach {bound['reach']:.2f}, Held-Karp/m "
+               f"{bound['held_karp_m']:.2f}; reference {rows[-1]['reference_over_bound_pct']:.2f}"
+               f" % above) in {wall:.1f} s")
+    settings = {"bound": "max(2 max_j d(depot, j), Held-Karp bound with m depot copies / m)",
+                "held_karp_iterations": iterations, "distances": "real-valued Euclidean",
+                "depot": "first node"}
     return rows, settings
 
 

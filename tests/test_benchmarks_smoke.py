@@ -63,6 +63,31 @@ def test_mtsp_references_prefer_lkh3_tours_where_there_is_one():
 
 
 @needs_data
+def test_mtsp_references_use_every_lkh3_row():
+    """All 56 LKH-3 tours are references, also those the older file has no row for (kroA200
+    m = 15, pcb1173 m = 100), read from the same instance's file."""
+    rows = {(e.instance, e.m): e for e in mtsp_references()}
+    assert sum("LKH-3" in e.source for e in rows.values()) == 56
+    assert rows["kroA200", 15].value == pytest.approx(6223.216)
+    assert rows["pcb1173", 100].file.startswith("heHao_setI/pcb1173_")
+
+
+@needs_data
+def test_mtsp_bound_pass_joins_the_mtsp_table(tmp_path):
+    """`mtspbound` stores eil51 m = 7's bound (2 max d(depot, j) = 112.07, which proves the
+    LKH-3 tour optimal) and the report shows it beside an mtsp run of the same row."""
+    out = ["--instances", "eil51", "--m", "7", "--out", str(tmp_path)]
+    assert main(["mtspbound", *out]) == 0
+    assert main(["mtsp", *out, "--time-limit", "1", "--no-reference"]) == 0
+    suites = json.loads((tmp_path / "results.json").read_text())["suites"]
+    bound = suites["mtspbound"]["rows"][0]
+    assert bound["lower_bound"] == pytest.approx(112.071, abs=1e-3)
+    assert bound["lower_bound"] <= suites["mtsp"]["rows"][0]["ours"] + 1e-9
+    text = (tmp_path / "RESULTS.md").read_text()
+    assert "| lower bound | certified gap % |" in text and "certified gap (ours" in text
+
+
+@needs_data
 @pytest.mark.parametrize("argv", [
     ["tsp", "--instances", "eil51", "--time-limit", "1"],
     ["mtsp", "--instances", "eil51", "--m", "3", "--time-limit", "1"],

@@ -130,6 +130,10 @@ def summary(key: str, rows: list[dict]) -> dict:
         gaps = [r["gap_pct"] for r in rows]
         out.update(mean_gap_pct=statistics.fmean(gaps), max_gap_pct=max(gaps),
                    median_gap_pct=statistics.median(gaps))
+        lkh3 = [r["gap_pct"] for r in rows if "LKH-3" in r.get("reference_source", "")]
+        if base == "mtsp" and lkh3:  # the target is stated against LKH-3's tours
+            out.update(lkh3_rows=len(lkh3), lkh3_mean_gap_pct=statistics.fmean(lkh3),
+                       lkh3_max_gap_pct=max(lkh3))
         plain = [r["ortools_gap_pct"] for r in rows if r.get("ortools_gap_pct") is not None]
         if plain:
             out.update(ortools_mean_gap_pct=statistics.fmean(plain),
@@ -236,6 +240,10 @@ def _routing_table(key: str, suite: dict, bounds: dict | None = None) -> list[st
         if bounded:
             line += ["", pick(certified)]
         body.append(line)
+    if s.get("lkh3_rows"):
+        for label, field in (("mean", "lkh3_mean_gap_pct"), ("max", "lkh3_max_gap_pct")):
+            body.append([f"**{label}, the {s['lkh3_rows']} LKH-3 rows**", "", "", "", "",
+                         s[field], ""] + ["", "", ""] * plain + ["", ""] * bounded)
     return _table(header, body)
 
 
@@ -372,6 +380,9 @@ def _summary_text(key: str, s: dict) -> str:
         if s.get("ortools_mean_gap_pct") is not None:
             text += (f" (plain OR-Tools: mean {_fmt(s['ortools_mean_gap_pct'])} %, max "
                      f"{_fmt(s['ortools_max_gap_pct'])} %)")
+        if s.get("lkh3_rows"):
+            text += (f"; against LKH-3 ({s['lkh3_rows']} rows): mean "
+                     f"{_fmt(s['lkh3_mean_gap_pct'])} %, max {_fmt(s['lkh3_max_gap_pct'])} %")
         return text
     if key == "control":
         return (f"median t_f ratio {_fmt(s.get('median_tf_ratio'), 4)}, median wall ratio "

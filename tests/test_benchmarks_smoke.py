@@ -85,6 +85,7 @@ def test_mtsp_bound_pass_joins_the_mtsp_table(tmp_path):
     assert bound["lower_bound"] <= suites["mtsp"]["rows"][0]["ours"] + 1e-9
     text = (tmp_path / "RESULTS.md").read_text()
     assert "| lower bound | certified gap % |" in text and "certified gap (ours" in text
+    assert suites["mtsp"]["summary"]["lkh3_rows"] == 1 and "against LKH-3 (1 rows)" in text
 
 
 @needs_data

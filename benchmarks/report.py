@@ -240,7 +240,7 @@ def _routing_table(key: str, suite: dict, bounds: dict | None = None) -> list[st
         if bounded:
             line += ["", pick(certified)]
         body.append(line)
-    if s.get("lkh3_rows"):
+    if 0 < s.get("lkh3_rows", 0) < s["instances"]:
         for label, field in (("mean", "lkh3_mean_gap_pct"), ("max", "lkh3_max_gap_pct")):
             body.append([f"**{label}, the {s['lkh3_rows']} LKH-3 rows**", "", "", "", "",
                          s[field], ""] + ["", "", ""] * plain + ["", ""] * bounded)

@@ -35,7 +35,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="seconds per instance and solver (default per suite: "
                              + ", ".join(f"{k} {v:g}" for k, v in DEFAULT_LIMITS.items()) + ")")
     parser.add_argument("--instances", default=None,
-                        help="comma-separated instance names (default: the suite's set)")
+                        help="comma-separated instance names (default: the suite's set); "
+                             "cetsp: `large` for the 17 instances of 492-1,000 disks")
     parser.add_argument("--m", default=None, help="mtsp: comma-separated vehicle counts")
     parser.add_argument("--max-nodes", type=int, default=250, help="mtsp: skip larger")
     parser.add_argument("--seed", type=int, default=0)

@@ -133,6 +133,11 @@ def summary(key: str, rows: list[dict]) -> dict:
         if plain:
             out.update(ortools_mean_gap_pct=statistics.fmean(plain),
                        ortools_max_gap_pct=max(plain))
+        certified = [r["certified_gap_pct"] for r in rows
+                     if r.get("certified_gap_pct") is not None]
+        if certified:
+            out.update(certified_mean_gap_pct=statistics.fmean(certified),
+                       certified_max_gap_pct=max(certified))
     if base == "verify" and rows:
         sizes = [r for r in rows if r.get("verify_s") is not None]
         if sizes:
@@ -204,23 +209,36 @@ def _table(header: list[str], rows: list[list[object]]) -> list[str]:
 
 
 def _routing_table(key: str, suite: dict) -> list[str]:
+    """Ours beside the reference; the lower bound and the certified gap (ours / bound - 1)
+    where the rows have one; plain OR-Tools where it ran."""
     rows = suite["rows"]
     plain = any(r.get("ortools") is not None for r in rows)
-    header = ["instance", "n", "m", "reference", "tourplan", "gap %", "wall s"]
+    bounded = any(r.get("lower_bound") is not None for r in rows)
+    header = ["instance", "n", "m", "reference", "tourplan", "gap %"]
+    if bounded:
+        header += ["lower bound", "certified gap %"]
+    header.append("wall s")
     if plain:
         header += ["plain OR-Tools", "gap %", "wall s"]
     body = []
     for r in rows:
         line = [r["instance"], r["size"], r["vehicles"], r["reference"], r["ours"],
-                r["gap_pct"], r["wall_s"]]
+                r["gap_pct"]]
+        if bounded:
+            line += [r.get("lower_bound"), r.get("certified_gap_pct")]
+        line.append(r["wall_s"])
         if plain:
             line += [r.get("ortools"), r.get("ortools_gap_pct"), r.get("ortools_wall_s")]
         body.append(line)
     s = suite["summary"]
-    body.append(["**mean**", "", "", "", "", s.get("mean_gap_pct"), ""]
-                + (["", s.get("ortools_mean_gap_pct"), ""] if plain else []))
-    body.append(["**max**", "", "", "", "", s.get("max_gap_pct"), ""]
-                + (["", s.get("ortools_max_gap_pct"), ""] if plain else []))
+    for label, field in (("mean", "mean"), ("max", "max")):
+        line = [f"**{label}**", "", "", "", "", s.get(f"{field}_gap_pct")]
+        if bounded:
+            line += ["", s.get(f"certified_{field}_gap_pct")]
+        line.append("")
+        if plain:
+            line += ["", s.get(f"ortools_{field}_gap_pct"), ""]
+        body.append(line)
     return _table(header, body)
 
 
@@ -253,6 +271,9 @@ def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = Non
             s = suites[key]["summary"]
             summary_rows.append([TITLES[key].split(" (")[0], TARGETS[key],
                                  _summary_text(key, s)])
+            for other in _own_runs(key, suites):
+                summary_rows.append([f"{TITLES[key].split(' (')[0]}, `{other}`", "—",
+                                     _summary_text(key, suites[other]["summary"])])
     if summary_rows:
         lines += ["## Summary", ""] + _table(["suite", "target", "measured"], summary_rows)
         lines.append("")
@@ -277,11 +298,28 @@ def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = Non
             lines += _first_run_table(suite) + [""]
         elif key == "verify":
             lines += _verify_table(suite, suites.get("verify_dense")) + [""]
+        own = _own_runs(key, suites)
         for other in sorted(k for k in suites if k.startswith(key + "@")):
-            lines += _before_after(key, other, suites)
+            if other in own:
+                lines += [f"### `{other}`", ""] + _header(suites[other])
+                if other in notes:
+                    lines += [notes[other], ""]
+                lines += _routing_table(key, suites[other]) + [""]
+            else:
+                lines += _before_after(key, other, suites)
     # Sections that other tools keep in the same file, between <!-- name:start/end --> marks.
     kept = _foreign_blocks(path.read_text()) if path.exists() else []
     path.write_text("\n".join(lines) + "\n" + "".join(f"\n{block}\n" for block in kept))
+
+
+def _own_runs(key: str, suites: dict) -> list[str]:
+    """The `key@label` runs of a routing suite on instances the `key` run does not have (such
+    as CETSP's 492-1,000 disks): each gets a table of its own, not a before/after one."""
+    if key not in ("tsp", "mtsp", "cetsp") or key not in suites:
+        return []
+    main = {r["instance"] for r in suites[key]["rows"]}
+    return sorted(other for other in suites if other.startswith(key + "@")
+                  and not main & {r["instance"] for r in suites[other]["rows"]})
 
 
 def _foreign_blocks(text: str) -> list[str]:
@@ -296,6 +334,10 @@ def _summary_text(key: str, s: dict) -> str:
         if s.get("ortools_mean_gap_pct") is not None:
             text += (f" (plain OR-Tools: mean {_fmt(s['ortools_mean_gap_pct'])} %, max "
                      f"{_fmt(s['ortools_max_gap_pct'])} %)")
+        if s.get("certified_mean_gap_pct") is not None:
+            text += (f"; certified gap to the lower bound: mean "
+                     f"{_fmt(s['certified_mean_gap_pct'])} %, max "
+                     f"{_fmt(s['certified_max_gap_pct'])} %")
         return text
     if key == "control":
         return (f"median t_f ratio {_fmt(s.get('median_tf_ratio'), 4)}, median wall ratio "

@@ -4,7 +4,9 @@ Each runs tourplan's routing layer (`tourplan.routing.solve_routing`) on the ins
 distance convention and, for a and b, the plain OR-Tools recipe with the same time limit on
 the same machine in the same run. CETSP uses the geometric layer: routing on close-enough
 costs, then `tourplan.geometry.shortest_through_disks` for the order, coverage checked
-geometrically.
+geometrically. Suites a and c also report a Held-Karp lower bound
+(`tourplan.bounds.trees.held_karp_bound`) and the certified gap ours / bound - 1 beside the gap
+to the best-known value.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from types import ModuleType
 import numpy as np
 
 from tourplan import routing as current_routing
+from tourplan.bounds.trees import held_karp_bound
 from tourplan.geometry import shortest_through_disks
 
 from .instances import (
@@ -38,10 +41,14 @@ from .instances import (
 )
 from .reference import ortools_routes
 
-__all__ = ["TSP_DEFAULT", "MTSP_DEFAULT", "CETSP_DEFAULT", "routing_module", "warm_up", "run_tsp",
-           "run_mtsp", "run_cetsp", "segment_distances"]
+__all__ = ["TSP_DEFAULT", "MTSP_DEFAULT", "CETSP_DEFAULT", "CETSP_LARGE", "routing_module",
+           "warm_up", "run_tsp", "run_mtsp", "run_cetsp", "segment_distances",
+           "cetsp_lower_bound"]
 
 Report = Callable[[str], None]
+
+_PREFIXES_EACH = 32  # CETSP bound: prefixes of _spread_order of every size up to this, then
+_PREFIXES_SPREAD = 16  # this many sizes spaced geometrically up to the whole order
 
 TSP_DEFAULT = ["eil51", "berlin52", "st70", "eil76", "pr76", "rat99", "kroA100", "kroB100",
                "kroC100", "kroD100", "kroE100", "rd100", "eil101", "lin105", "ch130", "ch150",
@@ -55,6 +62,11 @@ CETSP_DEFAULT = ["bubbles1", "bubbles2", "bubbles3", "bubbles4", "bubbles5", "ch
                  "rotatingDiamonds2", "rotatingDiamonds3", "team1_100", "team1_100rdmRad",
                  "team2_200", "kroD100_or2", "kroD100_or10", "kroD100_or30", "kroD100rdmRad",
                  "rat195_or2", "rat195_or10", "rat195_or30", "rat195rdmRad"]
+# Every instance with a best-known value and 492-1,000 disks (`--instances large`).
+CETSP_LARGE = ["d493_or2", "d493_or10", "d493_or30", "d493rdmRad", "bubbles8", "bubbles9",
+               "team5_499", "team5_499rdmRad", "team6_500", "team6_500rdmRad",
+               "rotatingDiamonds5", "dsj1000_or2", "dsj1000_or10", "dsj1000_or30",
+               "dsj1000rdmRad", "bonus1000", "bonus1000rdmRad"]
 
 
 def routing_module(commit: str | None) -> ModuleType:
@@ -128,6 +140,17 @@ def _gap(value: float, reference: float) -> float:
     return 100.0 * (value - reference) / reference
 
 
+def _bound_columns(ours: float, lower_bound: Callable[..., float], *arguments: np.ndarray
+                   ) -> dict:
+    """lower_bound(*arguments), a bound on every tour of the instance; the certified gap
+    ours / bound - 1 (%, none for a zero bound) and the seconds the bound took."""
+    began = time.perf_counter()
+    bound = lower_bound(*arguments)
+    return {"lower_bound": bound,
+            "certified_gap_pct": _gap(ours, bound) if bound > 0.0 else None,
+            "bound_s": time.perf_counter() - began}
+
+
 def _route_lengths(distances: np.ndarray, orders: list[list[int]], depot: int = 0
                    ) -> np.ndarray:
     lengths = []
@@ -182,7 +205,8 @@ def run_tsp(*, instances: list[str] | None, time_limit: float, seed: int, refere
                "reference": entry.value, "reference_source": entry.source,
                "reference_status": entry.status, "ours": ours,
                "gap_pct": _gap(ours, entry.value), "wall_s": wall,
-               "ortools_phase": _start_makespan(stats)}
+               "ortools_phase": _start_makespan(stats),
+               **_bound_columns(ours, held_karp_bound, distances)}
         if reference:
             plain, plain_wall = ortools_routes(distances.astype(np.int64), 1,
                                                time_limit=time_limit)
@@ -191,11 +215,14 @@ def run_tsp(*, instances: list[str] | None, time_limit: float, seed: int, refere
                        ortools_wall_s=plain_wall)
         rows.append(row)
         report(f"tsp {number}/{len(entries)} {entry.instance}: {ours:.0f} "
-               f"({row['gap_pct']:+.2f} %) in {wall:.1f} s"
+               f"({row['gap_pct']:+.2f} %, certified {row['certified_gap_pct']:.2f} %) in "
+               f"{wall:.1f} s"
                + (f"; plain OR-Tools {row['ortools']:.0f} ({row['ortools_gap_pct']:+.2f} %)"
                   if reference else ""))
     settings = {"time_limit_s": time_limit, "seed": seed, "distances": "TSPLIB nint",
-                "start": "node 1 (closed tour)", "routing": commit or "current"}
+                "start": "node 1 (closed tour)", "routing": commit or "current",
+                "lower_bound": "Held-Karp 1-tree bound of the nint matrix (Lagrangian, up to "
+                               "1,000 subgradient steps; tourplan.bounds.trees.held_karp_bound)"}
     return rows, settings
 
 
@@ -259,14 +286,60 @@ def segment_distances(centres: np.ndarray, polyline: np.ndarray) -> np.ndarray:
     return best
 
 
+def _disk_gaps(points: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """g_ij = max(0, |c_i - c_j| - r_i - r_j): the least distance between two disks."""
+    return np.maximum(euclid_matrix(points) - radii[:, None] - radii[None, :], 0.0)
+
+
+def cetsp_lower_bound(points: np.ndarray, radii: np.ndarray) -> float:
+    """A lower bound on every closed tour through points[0] (the depot, r = 0) that touches
+    every disk (points[i], radii[i]): the largest Held-Karp bound of the gap matrix g
+    (`_disk_gaps`) over all the nodes and over prefixes of `_spread_order`.
+
+    Proof, for any set S of the nodes with the depot: let x_i be the first point of the tour
+    in disk i (x_0 the depot) and order S by when the tour reaches x_i. The tour runs through
+    those x_i in that order and back, so it is at least as long as that closed polygon (a
+    straight segment is the shortest path between its ends), and each side |x_i - x_j| >=
+    |c_i - c_j| - r_i - r_j and >= 0, that is >= g_ij. So the tour is at least the g-cost of
+    a Hamiltonian cycle of S, hence at least the Held-Karp bound of g on S (valid for any
+    symmetric weights: g need not satisfy the triangle inequality). Where disks overlap, g is
+    0 between them and the bound on all nodes is weak (0 if the zero gaps form a cycle), so
+    a few disks far apart, whose gaps are large, often bound the tour better."""
+    gaps = _disk_gaps(points, radii)
+    order = _spread_order(gaps)
+    sizes = set(range(2, min(len(order), _PREFIXES_EACH) + 1))
+    if len(order) > _PREFIXES_EACH:
+        sizes |= set(np.geomspace(_PREFIXES_EACH, len(order), _PREFIXES_SPREAD).astype(int))
+    prefixes = (held_karp_bound(gaps[np.ix_(order[:k], order[:k])]) for k in sorted(sizes))
+    return max(held_karp_bound(gaps), *prefixes)
+
+
+def _spread_order(gaps: np.ndarray) -> np.ndarray:
+    """The depot, then repeatedly the node of largest least gap to those taken, while that gap
+    is positive (farthest-first traversal: every prefix is pairwise disjoint and spread)."""
+    taken = [0]
+    least = gaps[0].copy()
+    least[0] = -1.0
+    while len(taken) < len(gaps):
+        node = int(np.argmax(least))
+        if least[node] <= 0.0:
+            break
+        taken.append(node)
+        least = np.minimum(least, gaps[node])
+        least[taken] = -1.0
+    return np.array(taken)
+
+
 def run_cetsp(*, instances: list[str] | None, time_limit: float, seed: int,
               commit: str | None, report: Report) -> tuple[list[dict], dict]:
     """Close-enough TSP on the geometric layer (`solve_close_enough`; for older routing
     modules: one routing on close-enough costs, then the SOCP for that order); every disk
-    must be touched by the closed polyline (checked here, on segments)."""
+    must be touched by the closed polyline (checked here, on segments). instances: names,
+    or ["large"] for CETSP_LARGE; by default CETSP_DEFAULT."""
     module = routing_module(commit)
     warm_up(module)
-    entries = _pick(read_best_known("cetsp"), instances or CETSP_DEFAULT, lambda e: e.instance)
+    names = CETSP_LARGE if instances == ["large"] else instances or CETSP_DEFAULT
+    entries = _pick(read_best_known("cetsp"), names, lambda e: e.instance)
     rows = []
     for number, entry in enumerate(entries, 1):
         instance = cetsp_instance(entry.instance)
@@ -280,8 +353,7 @@ def run_cetsp(*, instances: list[str] | None, time_limit: float, seed: int,
             tour = module.solve_close_enough(points[1:], radii[1:], depot, seed=seed, **budget)
             turning, stats = tour.points, _as_dict(tour.stats)
         else:  # routing layers from before solve_close_enough: one routing, one SOCP
-            costs = np.maximum(euclid_matrix(points) - radii[:, None] - radii[None, :], 0.0)
-            orders, _, stats = _ours(module, costs, 1, time_limit, seed)
+            orders, _, stats = _ours(module, _disk_gaps(points, radii), 1, time_limit, seed)
             _check_partition(orders, len(points))
             order = np.asarray(orders[0])
             turning = shortest_through_disks(depot, points[order], radii[order], depot)
@@ -299,14 +371,23 @@ def run_cetsp(*, instances: list[str] | None, time_limit: float, seed: int,
                "reference_status": entry.status, "ours": ours,
                "gap_pct": _gap(ours, entry.value), "wall_s": wall,
                "max_coverage_excess_rel": max(worst, 0.0), "covered": worst <= 1e-6,
-               "passes": len(stats.get("lengths", [0])) - 1}
+               "passes": len(stats.get("lengths", [0])) - 1,
+               **_bound_columns(ours, cetsp_lower_bound, points, radii)}
         rows.append(row)
+        certified = row["certified_gap_pct"]
         report(f"cetsp {number}/{len(entries)} {entry.instance}: {ours:.3f} "
-               f"({row['gap_pct']:+.2f} %) in {row['wall_s']:.1f} s")
+               f"({row['gap_pct']:+.2f} %, certified "
+               + (f"{certified:.2f} %" if certified is not None else "none: bound 0")
+               + f") in {row['wall_s']:.1f} s")
     settings = {"time_limit_s": time_limit, "seed": seed, "layer": "geometric: "
                 "tourplan.routing.solve_close_enough (routing on close-enough costs, then "
                 "SOCP turning points and re-ordering through them, alternately)",
                 "depot": "start and end of the tour", "routing": commit or "current",
                 "coverage": "every disk touched by the closed polyline within 1e-6 r "
-                            "(r = 0: within 1e-12 x extent)"}
+                            "(r = 0: within 1e-12 x extent)",
+                "lower_bound": "the largest Held-Karp 1-tree bound of the gap matrix max(0, "
+                               "d_ij - r_i - r_j) over all nodes and over subsets of disjoint "
+                               "disks far apart (farthest-first prefixes, depot included; up "
+                               "to 1,000 subgradient steps each; "
+                               "benchmarks.routing_suites.cetsp_lower_bound)"}
     return rows, settings

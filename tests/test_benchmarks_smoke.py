@@ -3,6 +3,7 @@ scripts keep working; the real runs are `make bench`."""
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -18,7 +19,8 @@ from benchmarks.instances import (
     parse_hehao,
     parse_tsplib,
 )
-from benchmarks.routing_suites import segment_distances
+from benchmarks.routing_suites import cetsp_lower_bound, segment_distances
+from tourplan.geometry import shortest_through_disks
 
 needs_data = pytest.mark.skipif(not data_dir().is_dir(),
                                 reason=f"benchmark data not found at {data_dir()}")
@@ -79,6 +81,73 @@ def test_routing_suites_smoke(tmp_path, argv):
     assert "time_limit_s" in suite["settings"] and suite["environment"]["versions"]
     assert (tmp_path / "RESULTS.md").read_text().count(row["instance"]) >= 1
     assert (tmp_path / f"{argv[0]}_gaps.png").stat().st_size > 0
+    if argv[0] in ("tsp", "cetsp"):  # the certified gap beside the gap to the best known
+        assert 0.0 < row["lower_bound"] <= min(row["ours"], row["reference"])
+        assert row["certified_gap_pct"] >= row["gap_pct"]
+        assert "certified gap %" in (tmp_path / "RESULTS.md").read_text()
+
+
+def _close_enough_optimum(points: np.ndarray, radii: np.ndarray) -> float:
+    """The shortest closed tour from points[0] touching every disk: the shortest tour through
+    the disks (an SOCP) for every order, the least of them."""
+    best = np.inf
+    for order in itertools.permutations(range(1, len(points))):
+        turning = shortest_through_disks(points[0], points[list(order)], radii[list(order)],
+                                         points[0])
+        ring = np.vstack([points[:1], turning, points[:1]])
+        best = min(best, float(np.hypot(*np.diff(ring, axis=0).T).sum()))
+    return best
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_cetsp_bound_never_exceeds_the_shortest_touching_tour(seed):
+    """1-5 random disks, overlapping or apart, and a depot: the bound is at most the optimum
+    found by trying every order."""
+    rng = np.random.default_rng(seed)
+    n = 1 + seed % 5
+    points = rng.uniform(0.0, 20.0, (n + 1, 2))
+    radii = np.r_[0.0, rng.uniform(0.1, 6.0 if seed % 2 else 2.0, n)]
+    bound = cetsp_lower_bound(points, radii)
+    assert 0.0 <= bound <= _close_enough_optimum(points, radii) * (1 + 1e-6)
+
+
+def test_cetsp_bound_is_the_optimum_for_disks_either_side_of_the_depot():
+    """One disk 10 away (r = 1): there and back, 18; one on each side: 9 + 18 + 9 = 36. A
+    bubble of overlapping disks around the depot adds nothing: the far disk still gives 18."""
+    depot, right, left = [0.0, 0.0], [10.0, 0.0], [-10.0, 0.0]
+    assert cetsp_lower_bound(np.array([depot, right]), np.array([0.0, 1.0])) == 18.0
+    assert cetsp_lower_bound(np.array([depot, right, left]),
+                             np.array([0.0, 1.0, 1.0])) == pytest.approx(36.0)
+    angles = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
+    bubble = np.column_stack([np.cos(angles), np.sin(angles)]) * 1.5
+    points = np.vstack([depot, bubble, right])
+    radii = np.r_[0.0, np.full(12, 1.0), 1.0]
+    assert cetsp_lower_bound(points, radii) == pytest.approx(18.0)
+
+
+def test_a_labelled_run_on_other_instances_gets_its_own_table(tmp_path):
+    """cetsp@large (instances cetsp lacks) is a table of its own with its bound columns and
+    a summary row; tsp@before (the same instances) stays a before/after table."""
+    from benchmarks.report import environment, summary, write_markdown
+
+    def row(name: str, ours: float, bound: float | None) -> dict:
+        extra = ({"lower_bound": bound, "certified_gap_pct": 100.0 * (ours / bound - 1.0)}
+                 if bound else {})
+        return {"instance": name, "size": 5, "vehicles": 1, "reference": 10.0, "ours": ours,
+                "gap_pct": 10.0 * (ours - 10.0), "wall_s": 1.0, **extra}
+
+    runs = {"cetsp": [row("small", 10.0, 8.0)], "cetsp@large": [row("huge", 11.0, 5.0)],
+            "tsp": [row("t", 10.0, 9.0)], "tsp@before": [row("t", 12.0, None)]}
+    env = environment()
+    suites = {key: {"environment": env, "settings": {"time_limit_s": 1.0}, "rows": rows,
+                    "summary": summary(key, rows)} for key, rows in runs.items()}
+    path = tmp_path / "RESULTS.md"
+    write_markdown({"suites": suites}, path)
+    text = path.read_text()
+    assert "### `cetsp@large`" in text and "| huge | 5 | 1 |" in text
+    assert "| c. Close-enough TSP, `cetsp@large` |" in text
+    assert "certified gap to the lower bound: mean 120.00 %" in text
+    assert "### Before/after: `before` vs. now" in text and "`tsp@before`" not in text
 
 
 def test_control_suite_smoke():

@@ -231,8 +231,8 @@ def _routing_table(key: str, suite: dict) -> list[str]:
             line += [r.get("ortools"), r.get("ortools_gap_pct"), r.get("ortools_wall_s")]
         body.append(line)
     s = suite["summary"]
-    for label, field in (("mean", "mean"), ("max", "max")):
-        line = [f"**{label}**", "", "", "", "", s.get(f"{field}_gap_pct")]
+    for field in ("mean", "max"):
+        line = [f"**{field}**", "", "", "", "", s.get(f"{field}_gap_pct")]
         if bounded:
             line += ["", s.get(f"certified_{field}_gap_pct")]
         line.append("")

@@ -138,6 +138,11 @@ def summary(key: str, rows: list[dict]) -> dict:
         if plain:
             out.update(ortools_mean_gap_pct=statistics.fmean(plain),
                        ortools_max_gap_pct=max(plain))
+        certified = [r["certified_gap_pct"] for r in rows
+                     if r.get("certified_gap_pct") is not None]
+        if certified:
+            out.update(certified_mean_gap_pct=statistics.fmean(certified),
+                       certified_max_gap_pct=max(certified))
     if base == "verify" and rows:
         sizes = [r for r in rows if r.get("verify_s") is not None]
         if sizes:
@@ -209,45 +214,51 @@ def _table(header: list[str], rows: list[list[object]]) -> list[str]:
 
 
 def _routing_table(key: str, suite: dict, bounds: dict | None = None) -> list[str]:
-    """The rows with their gap to the reference; plain OR-Tools where it ran; the certified
-    lower bound and gap (ours / bound - 1) where `bounds` has the (instance, m)."""
+    """Ours beside the reference; the certified lower bound and gap (ours / bound - 1) where
+    the row has one or `bounds` has its (instance, m); plain OR-Tools where it ran."""
     rows = suite["rows"]
     plain = any(r.get("ortools") is not None for r in rows)
     bounds = bounds or {}
     bounded = any(_bound_of(r, bounds) is not None for r in rows)
-    header = ["instance", "n", "m", "reference", "tourplan", "gap %", "wall s"]
-    if plain:
-        header += ["plain OR-Tools", "gap %", "wall s"]
+    header = ["instance", "n", "m", "reference", "tourplan", "gap %"]
     if bounded:
         header += ["lower bound", "certified gap %"]
+    header.append("wall s")
+    if plain:
+        header += ["plain OR-Tools", "gap %", "wall s"]
     body = []
     for r in rows:
         line = [r["instance"], r["size"], r["vehicles"], r["reference"], r["ours"],
-                r["gap_pct"], r["wall_s"]]
-        if plain:
-            line += [r.get("ortools"), r.get("ortools_gap_pct"), r.get("ortools_wall_s")]
+                r["gap_pct"]]
         if bounded:
             bound = _bound_of(r, bounds)
             line += [bound, None if bound is None else _certified_gap(r["ours"], bound)]
+        line.append(r["wall_s"])
+        if plain:
+            line += [r.get("ortools"), r.get("ortools_gap_pct"), r.get("ortools_wall_s")]
         body.append(line)
     s = suite["summary"]
     certified = _certified_gaps(rows, bounds)
     for label, field, pick in (("mean", "mean_gap_pct", statistics.fmean),
                                ("max", "max_gap_pct", max)):
-        line = [f"**{label}**", "", "", "", "", s.get(field), ""]
-        if plain:
-            line += ["", s.get(f"ortools_{field}"), ""]
+        line = [f"**{label}**", "", "", "", "", s.get(field)]
         if bounded:
             line += ["", pick(certified)]
+        line.append("")
+        if plain:
+            line += ["", s.get(f"ortools_{field}"), ""]
         body.append(line)
     if 0 < s.get("lkh3_rows", 0) < s["instances"]:
         for label, field in (("mean", "lkh3_mean_gap_pct"), ("max", "lkh3_max_gap_pct")):
             body.append([f"**{label}, the {s['lkh3_rows']} LKH-3 rows**", "", "", "", "",
-                         s[field], ""] + ["", "", ""] * plain + ["", ""] * bounded)
+                         s[field]] + ["", ""] * bounded + [""] + ["", "", ""] * plain)
     return _table(header, body)
 
 
 def _bound_of(row: dict, bounds: dict) -> float | None:
+    """The row's own lower bound (tsp, cetsp), else the one `bounds` has for it (mtsp)."""
+    if row.get("lower_bound") is not None:
+        return row["lower_bound"]
     found = bounds.get((row["instance"], row["vehicles"]))
     return None if found is None else found["lower_bound"]
 
@@ -296,13 +307,11 @@ def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = Non
     summary_rows = []
     for key in TITLES:
         if key in suites:
-            s = suites[key]["summary"]
-            text = _summary_text(key, s)
-            certified = _certified_gaps(suites[key]["rows"], bounds) if key == "mtsp" else []
-            if certified:
-                text += (f"; certified gap (ours / lower bound - 1): mean "
-                         f"{_fmt(statistics.fmean(certified))} %, max {_fmt(max(certified))} %")
-            summary_rows.append([TITLES[key].split(" (")[0], TARGETS[key], text])
+            summary_rows.append([TITLES[key].split(" (")[0], TARGETS[key],
+                                 _summary_text(key, suites[key], bounds)])
+            for other in _own_runs(key, suites):
+                summary_rows.append([f"{TITLES[key].split(' (')[0]}, `{other}`", "—",
+                                     _summary_text(key, suites[other], bounds)])
     if summary_rows:
         lines += ["## Summary", ""] + _table(["suite", "target", "measured"], summary_rows)
         lines.append("")
@@ -329,8 +338,9 @@ def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = Non
             lines += _first_run_table(suite) + [""]
         elif key == "verify":
             lines += _verify_table(suite, suites.get("verify_dense")) + [""]
+        own = _own_runs(key, suites)
         for other in sorted(k for k in suites if k.startswith(key + "@")):
-            if key in ("tsp", "mtsp", "cetsp") and not _shares_rows(suite, suites[other]):
+            if other in own:
                 lines += _labelled_run(key, other, suites, notes,
                                        bounds if key == "mtsp" else None)
             else:
@@ -348,9 +358,15 @@ def _bound_note(stored: dict) -> list[str]:
             "joined to the rows by (instance, m).*", ""]
 
 
-def _shares_rows(suite: dict, other: dict) -> bool:
-    ours = {(r["instance"], r["vehicles"]) for r in suite["rows"]}
-    return any((r["instance"], r["vehicles"]) in ours for r in other["rows"])
+def _own_runs(key: str, suites: dict) -> list[str]:
+    """The `key@label` runs of a routing suite on instances the `key` run does not have (such
+    as CETSP's 492-1,000 disks, or mtsp's 318-1,173 nodes): each gets a table of its own, not
+    a before/after one."""
+    if key not in ("tsp", "mtsp", "cetsp") or key not in suites:
+        return []
+    main = {(r["instance"], r["vehicles"]) for r in suites[key]["rows"]}
+    return sorted(other for other in suites if other.startswith(key + "@")
+                  and not main & {(r["instance"], r["vehicles"]) for r in suites[other]["rows"]})
 
 
 def _labelled_run(key: str, other: str, suites: dict, notes: dict[str, str],
@@ -360,7 +376,8 @@ def _labelled_run(key: str, other: str, suites: dict, notes: dict[str, str],
     stored = suites[other]
     label = other.split("@", 1)[1]
     limit = stored["settings"].get("time_limit_s")
-    out = [f"### `{label}`: {stored['summary']['instances']} more rows"
+    count = stored["summary"]["instances"]
+    out = [f"### `{label}`: {count} more {'row' if count == 1 else 'rows'}"
            + (f" at {limit:g} s" if limit is not None else ""), ""]
     out += _header(stored)
     if other in notes:
@@ -373,7 +390,8 @@ def _foreign_blocks(text: str) -> list[str]:
                                             flags=re.DOTALL)]
 
 
-def _summary_text(key: str, s: dict) -> str:
+def _summary_text(key: str, stored: dict, bounds: dict) -> str:
+    s = stored["summary"]
     if key in ("tsp", "mtsp", "cetsp"):
         text = (f"mean {_fmt(s.get('mean_gap_pct'))} %, max {_fmt(s.get('max_gap_pct'))} % "
                 f"over {s['instances']}")
@@ -383,6 +401,10 @@ def _summary_text(key: str, s: dict) -> str:
         if s.get("lkh3_rows"):
             text += (f"; against LKH-3 ({s['lkh3_rows']} rows): mean "
                      f"{_fmt(s['lkh3_mean_gap_pct'])} %, max {_fmt(s['lkh3_max_gap_pct'])} %")
+        certified = _certified_gaps(stored["rows"], bounds if key == "mtsp" else {})
+        if certified:
+            text += (f"; certified gap (ours / lower bound - 1): mean "
+                     f"{_fmt(statistics.fmean(certified))} %, max {_fmt(max(certified))} %")
         return text
     if key == "control":
         return (f"median t_f ratio {_fmt(s.get('median_tf_ratio'), 4)}, median wall ratio "

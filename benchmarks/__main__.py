@@ -1,6 +1,7 @@
 """`python -m benchmarks SUITE ...`: run benchmark suites, write results.json, RESULTS.md, PNGs.
 
-Suites: tsp, mtsp, cetsp, control, scaling, regimes, firstrun, verify, or `all` (each with its
+Suites: tsp, mtsp, cetsp, control, scaling, regimes, firstrun, verify, corollary, or `all` (each
+with its
 default instances and time limits); `report` only regenerates RESULTS.md and the plots from
 results.json.
 """
@@ -19,7 +20,7 @@ from .report import environment, load_results, store_suite, write_markdown, writ
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_LIMITS = {"tsp": 10.0, "mtsp": 60.0, "cetsp": 10.0, "control": 0.5, "scaling": 10.0,
-                  "regimes": 10.0, "firstrun": 5.0, "verify": 0.0}
+                  "regimes": 10.0, "firstrun": 5.0, "verify": 0.0, "corollary": 0.0}
 
 
 def _say(message: str) -> None:
@@ -29,13 +30,14 @@ def _say(message: str) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     parser.add_argument("suite", choices=["tsp", "mtsp", "cetsp", "control", "scaling",
-                                          "regimes", "firstrun", "verify", "all",
-                                          "report"])
+                                          "regimes", "firstrun", "verify", "corollary",
+                                          "all", "report"])
     parser.add_argument("--time-limit", type=float, default=None,
                         help="seconds per instance and solver (default per suite: "
                              + ", ".join(f"{k} {v:g}" for k, v in DEFAULT_LIMITS.items()) + ")")
     parser.add_argument("--instances", default=None,
-                        help="comma-separated instance names (default: the suite's set)")
+                        help="comma-separated instance names (default: the suite's set; "
+                        "corollary: instance:m pairs, e.g. eil51:3)")
     parser.add_argument("--m", default=None, help="mtsp: comma-separated vehicle counts")
     parser.add_argument("--max-nodes", type=int, default=250, help="mtsp: skip larger")
     parser.add_argument("--seed", type=int, default=0)
@@ -60,6 +62,12 @@ def build_parser() -> argparse.ArgumentParser:
                         help="regimes: comma-separated families (default: all)")
     parser.add_argument("--before", default=None,
                         help="regimes: also plan every mission with this older commit")
+    parser.add_argument("--iterations", type=int, default=200,
+                        help="corollary: the planner's iteration budget per plan (default 200; "
+                        "the suite plans by iterations, not by the clock)")
+    parser.add_argument("--ratios", default=None,
+                        help="corollary: comma-separated pass radius / nearest-neighbour "
+                        "spacing ladder (default 0.3 down to 0.001)")
     parser.add_argument("--no-reference", action="store_true",
                         help="skip the plain OR-Tools runs in tsp and mtsp")
     parser.add_argument("--routing-commit", default=None,
@@ -119,6 +127,15 @@ def _run_suite(suite: str, args: argparse.Namespace, names: list[str] | None,
                            report=_say, families=args.families.split(",") if args.families
                            else None, polish_max_targets=args.polish_max_targets,
                            before=args.before)
+    if suite == "corollary":
+        from .corollary_suite import MISSIONS, RATIOS, run_corollary
+
+        missions = MISSIONS
+        if names:  # instance:m pairs
+            missions = tuple((n.split(":")[0], int(n.split(":")[1])) for n in names)
+        ratios = tuple(float(r) for r in args.ratios.split(",")) if args.ratios else RATIOS
+        return run_corollary(missions=missions, ratios=ratios, iterations=args.iterations,
+                             seed=args.seed, report=_say)
     if suite == "firstrun":
         from .first_run import run_first_run
 

@@ -36,6 +36,8 @@ TARGETS = {
                 "compile time reported",
     "verify": "verify alone grows at most as n^1.2 at fixed density, verdicts those of the "
               "dense integrator",
+    "corollary": "t_f / min-max mTSP reference -> 1 as k -> 0 on 5 missions; certified lower "
+                 "bound >= 0.9 x t_f for poorly visible targets",
 }
 
 TITLES = {
@@ -47,6 +49,7 @@ TITLES = {
     "regimes": "f. Plan quality in every regime (seeded families generated here)",
     "firstrun": "g. First run vs. warm run (compiled kernels outside the time limit)",
     "verify": "h. Verification at scale (near field exact, far field bounded)",
+    "corollary": "i. Corollary 1 as a limit (mTSP missions, every k scaled down)",
 }
 
 
@@ -173,6 +176,8 @@ def summary(key: str, rows: list[dict]) -> dict:
             polish = [r["polish_gain_pct"] for r in ok if r.get("polish_gain_pct") is not None]
             if polish:
                 out["median_polish_gain_pct"] = statistics.median(polish)
+    if base == "corollary" and rows:
+        out.update(_corollary_summary(rows))
     if base == "regimes" and rows:
         families = sorted({r["family"] for r in rows})
         out["families"] = {
@@ -185,6 +190,24 @@ def summary(key: str, rows: list[dict]) -> dict:
         if bounded:
             out["median_ratio_to_bound"] = statistics.median(bounded)
     return out
+
+
+def _corollary_summary(rows: list[dict]) -> dict:
+    """Per mission, the rung with the smallest pass radius: t_f / reference and LB / t_f."""
+    limits = {}
+    for r in rows:
+        name = f"{r['instance']} m={r['vehicles']}"
+        if name not in limits or r["radius_ratio"] < limits[name]["radius_ratio"]:
+            limits[name] = r
+    return {"smallest_ratio": {name: {"radius_ratio": r["radius_ratio"],
+                                      "ratio_to_reference": r["ratio_to_reference"],
+                                      "bound_over_tf": r.get("bound_over_tf")}
+                               for name, r in limits.items()},
+            "max_limit_ratio_to_reference": max(r["ratio_to_reference"]
+                                                for r in limits.values()),
+            "min_limit_bound_over_tf": min((r["bound_over_tf"] for r in limits.values()
+                                            if r.get("bound_over_tf") is not None),
+                                           default=None)}
 
 
 def _fmt(value: object, digits: int = 2) -> str:
@@ -277,6 +300,8 @@ def write_markdown(results: dict, path: Path, notes: dict[str, str] | None = Non
             lines += _first_run_table(suite) + [""]
         elif key == "verify":
             lines += _verify_table(suite, suites.get("verify_dense")) + [""]
+        elif key == "corollary":
+            lines += _corollary_table(suite) + [""]
         for other in sorted(k for k in suites if k.startswith(key + "@")):
             lines += _before_after(key, other, suites)
     # Sections that other tools keep in the same file, between <!-- name:start/end --> marks.
@@ -304,6 +329,13 @@ def _summary_text(key: str, s: dict) -> str:
         return (f"max spread over seeds {_fmt(s.get('max_spread'), 4)} (max/min t_f), median "
                 f"t_f / lower bound {_fmt(s.get('median_ratio_to_bound'), 3)}, over "
                 f"{s['instances']} missions")
+    if key == "corollary":
+        limits = s.get("smallest_ratio", {})
+        lowest = min(r["ratio_to_reference"] for r in limits.values())
+        return (f"at the smallest k, t_f / reference {_fmt(lowest, 4)}-"
+                f"{_fmt(s.get('max_limit_ratio_to_reference'), 4)}, "
+                f"LB / t_f >= {_fmt(s.get('min_limit_bound_over_tf'), 3)}, over {len(limits)} "
+                "missions")
     return f"{s['instances']} runs; {s.get('highlights', 'see the section')}"
 
 
@@ -379,6 +411,17 @@ def _regimes_table(suite: dict) -> list[str]:
     body = [[r["instance"], r["size"], r["vehicles"], r["sensor"], r["tf"], r["spread"],
              r["best_long"], r["ratio_to_best"], r.get("lower_bound"), r.get("ratio_to_bound"),
              r.get("polished_tf"), r.get("ratio_to_polish"), r.get("before_tf"), r["wall_s"]]
+            for r in suite["rows"]]
+    return _table(header, body)
+
+
+def _corollary_table(suite: dict) -> list[str]:
+    header = ["mission", "targets", "m", "pass radius / spacing", "k", "t_f", "mTSP reference",
+              "t_f / reference", "lower bound", "LB / t_f", "bound block", "wall s"]
+    body = [[r["instance"], r["size"], r["vehicles"], f"{r['radius_ratio']:g}",
+             f"{r['k']:.4g}", r["tf"], r["reference"], f"{r['ratio_to_reference']:.4f}",
+             r.get("lower_bound"), None if r.get("bound_over_tf") is None
+             else f"{r['bound_over_tf']:.4f}", r.get("bound_block"), r["wall_s"]]
             for r in suite["rows"]]
     return _table(header, body)
 

@@ -141,3 +141,34 @@ def test_verify_suite_smoke():
     for a, b in zip(sparse, dense, strict=True):
         assert a["verify_s"] > 0 and a["peak_rss_mb"] > 0
         assert a["satisfied"] == b["satisfied"]
+
+
+def test_corollary_mission_is_the_closed_tour_mtsp_at_the_asked_pass_radius():
+    """Targets at every node but the depot; every vehicle starts and ends at the depot; the
+    pass radius is the asked fraction of the mean nearest-neighbour spacing."""
+    from scipy.spatial import cKDTree
+
+    from benchmarks.corollary_suite import corollary_mission
+    from tourplan.geometry.disks import pass_radii
+
+    points = np.array([[0.0, 0.0], [10.0, 0.0], [0.0, 20.0], [30.0, 30.0]])
+    mission = corollary_mission(points, 2, 0.01, "square")
+    assert len(mission.targets) == 3 and len(mission.vehicles) == 2
+    assert all(v.start == v.end == (0.0, 0.0) for v in mission.vehicles)
+    spacing = cKDTree(points[1:]).query(points[1:], k=2)[0][:, 1].mean()
+    np.testing.assert_allclose(pass_radii(mission), 0.01 * spacing, rtol=1e-9)
+
+
+@needs_data
+def test_corollary_suite_smoke(tmp_path):
+    """One mission, one rung, a tiny iteration budget: a verified row with its reference (the
+    LKH-3 tour) and its lower bound below t_f, and a section in RESULTS.md."""
+    argv = ["corollary", "--instances", "eil51:3", "--ratios", "0.01", "--iterations", "3",
+            "--out", str(tmp_path)]
+    assert main(argv) == 0
+    suite = json.loads((tmp_path / "results.json").read_text())["suites"]["corollary"]
+    row = suite["rows"][0]
+    assert row["verified"] and row["reference"] == pytest.approx(159.572)
+    assert 0 < row["lower_bound"] <= row["tf"]
+    assert suite["settings"]["iterations"] == 3
+    assert "Corollary 1 as a limit" in (tmp_path / "RESULTS.md").read_text()

@@ -161,3 +161,21 @@ def test_a_vehicle_on_its_only_target_has_a_zero_bound_found_at_once(sensor):
     mission = Mission((Target("a", 0.0, 0.0, k=1.0, info=1.0),),
                       (Vehicle("v", 0.0, 0.0, speed=1.0, bandwidth=1.0),), sensor)
     assert lower_bound(mission).seconds == 0.0
+
+
+def test_one_vehicle_must_take_two_of_three_far_targets():
+    """Three point-like targets 100 m out, 120 degrees apart, two vehicles that start and end
+    at the centre: one vehicle takes two of them, 100 + 173.2 + 100 m at the least (the
+    optimum). The sum-of-paths blocks reach only half the fleet's shortest total, 273.2 m;
+    the shared-vehicle block certifies the 373.2."""
+    angles = np.radians([90.0, 210.0, 330.0])
+    targets = tuple(Target(f"t{i}", 100.0 * np.cos(a), 100.0 * np.sin(a), k=0.01, info=1.0)
+                    for i, a in enumerate(angles))
+    fleet = tuple(Vehicle(f"v{i}", 0.0, 0.0, speed=1.0, bandwidth=1.0, end=(0.0, 0.0))
+                  for i in range(2))
+    mission = Mission(targets, fleet)
+    optimum = 200.0 + 100.0 * np.sqrt(3.0)
+    bound = lower_bound(mission)
+    result = plan(mission, iterations=50)
+    assert 0.999 * optimum <= bound.seconds <= result.mission_time
+    assert bound.block == "shared-vehicle"

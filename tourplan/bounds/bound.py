@@ -3,8 +3,9 @@
 Each block is a requirement that every plan finishing by T (every path of vehicle v at most
 V_v T long) must meet. A plan finishing by T' < T also finishes by T, so a block that refutes
 T proves t_f* > T: every refuted T is a valid bound, whatever the search does. Each block
-also weakens as T grows (approach.py and trees.py prove it), so bisection finds the edge:
-bracketing and bisection on the cheap blocks (fixed ends, reach, spanning tree, neighbours),
+also weakens as T grows (approach.py, trees.py and shared.py prove it), so bisection finds the edge:
+bracketing and bisection on the cheap blocks (fixed ends, reach, spanning tree, neighbours,
+one vehicle's path through targets it must share, shared.py),
 then the Held-Karp block, whose multipliers are improved by subgradient steps while T moves:
 a T is refuted as soon as one iterate's Lagrangian exceeds what the fleet can fly,
 T sum_v V_v; the largest refuted T is kept.
@@ -28,6 +29,7 @@ from ..mission import Mission
 from ..stop import Stop
 from ..verification import SATISFACTION_TOLERANCE
 from .approach import Approach
+from .shared import SharedVehicle
 from .trees import PathGraph, spanning_tree
 
 __all__ = ["LowerBound", "lower_bound"]
@@ -73,6 +75,7 @@ class _Blocks:
     def __init__(self, mission: Mission) -> None:
         self.approach = Approach(mission, mission.required * (1.0 - SATISFACTION_TOLERANCE))
         self.graph = PathGraph(mission, dense=len(mission.targets) <= DENSE_MAX)
+        self.shared = SharedVehicle(mission)
         self.capacity = float(sum(v.speed for v in mission.vehicles))
         self.end = max((math.dist(v.start, v.end) / v.speed for v in mission.vehicles
                         if v.end is not None), default=0.0)
@@ -90,6 +93,8 @@ class _Blocks:
         if self.graph.distances is not None:
             if spanning_tree(self.graph.weights(radii), np.zeros(self.graph.size))[0] > flown:
                 return "spanning-tree"
+        if self.shared.refutes(seconds, radii):
+            return "shared-vehicle"
         return None
 
 

@@ -90,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
     names = args.instances.split(",") if args.instances else None
     for suite in suites:
         limit = args.time_limit if args.time_limit is not None else DEFAULT_LIMITS[suite]
-        _say(f"suite {suite}: {limit:g} s per instance")
+        _say(f"suite {suite}: " + (f"{args.iterations} iterations per plan" if suite == "corollary"
+                                    else f"{limit:g} s per instance"))
         env = environment()  # the code this suite runs is the code at its start
         rows, settings = _run_suite(suite, args, names, limit)
         key = suite if not args.label else f"{suite}@{args.label}"

@@ -28,12 +28,13 @@ import math
 from functools import cache
 
 import numpy as np
+from scipy.spatial.distance import cdist
 
 from ..mission import Mission
 
 __all__ = ["SharedVehicle"]
 
-_ORDERS = 10_000  # visiting orders (subsets x permutations) checked per vehicle and set size
+_ORDERS = 10_000  # visiting orders (subsets x permutations) per set size, at most
 _CANDIDATES = 128  # targets considered for the sets: those with the largest one-target floor
 
 
@@ -49,12 +50,12 @@ class SharedVehicle:
         starts, ends, fixed, self.speed = kinds[:, :2], kinds[:, 2:4], kinds[:, 4] > 0, kinds[:, 5]
         centres = np.asarray(mission.positions)
         # One-target floors at radius 0 decide the pool; from here on, indices are the pool's.
-        alone = (_distances(centres, starts) + np.where(fixed, _distances(centres, ends), 0.0))
+        alone = (cdist(centres, starts) + np.where(fixed, cdist(centres, ends), 0.0))
         self.targets = np.argsort(-(alone / self.speed).min(axis=1), kind="stable")[:_CANDIDATES]
         pool = centres[self.targets]
-        self.reach = _distances(pool, starts)  # (pool, kinds)
-        self.back = np.where(fixed, _distances(pool, ends), np.nan)  # nan: a free end
-        self.pair = _distances(pool, pool)
+        self.reach = cdist(pool, starts)  # (pool, kinds)
+        self.back = np.where(fixed, cdist(pool, ends), np.nan)  # nan: a free end
+        self.pair = cdist(pool, pool)
         self.orders: list[np.ndarray] = []  # per q: (orders, q + 1) pool indices
         chosen: list[int] = []
         for q in itertools.count(1):
@@ -101,10 +102,6 @@ class SharedVehicle:
         near = radii[self.targets]
         return any((self._floors(orders, near).min(axis=0) > seconds).all()
                    for orders in self.orders)
-
-
-def _distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.hypot(a[:, None, 0] - b[None, :, 0], a[:, None, 1] - b[None, :, 1])
 
 
 @cache

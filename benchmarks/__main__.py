@@ -1,9 +1,9 @@
 """`python -m benchmarks SUITE ...`: run benchmark suites, write results.json, RESULTS.md, PNGs.
 
-Suites: tsp, mtsp, cetsp, control, scaling, regimes, firstrun, verify, or `all` (each with its
-default instances and time limits); mtspbound stores the certified lower bound of the mtsp
-rows, which the report joins to every mtsp table; `report` only regenerates RESULTS.md and the
-plots from results.json.
+Suites: tsp, mtsp, cetsp, control, scaling, regimes, firstrun, verify, corollary, or `all`
+(each with its default instances and time limits); mtspbound stores the certified lower bound
+of the mtsp rows, which the report joins to every mtsp table; `report` only regenerates
+RESULTS.md and the plots from results.json.
 """
 
 from __future__ import annotations
@@ -20,7 +20,9 @@ from .report import environment, load_results, store_suite, write_markdown, writ
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_LIMITS = {"tsp": 10.0, "mtsp": 60.0, "cetsp": 10.0, "control": 0.5, "scaling": 10.0,
-                  "regimes": 10.0, "firstrun": 5.0, "verify": 0.0, "mtspbound": 0.0}
+                  "regimes": 10.0, "firstrun": 5.0, "verify": 0.0, "mtspbound": 0.0,
+                  "corollary": 0.0}
+ITERATIONS = {"corollary": 200, "mtspbound": 1000}  # the suites counted in iterations
 
 
 def _say(message: str) -> None:
@@ -30,19 +32,18 @@ def _say(message: str) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     parser.add_argument("suite", choices=["tsp", "mtsp", "mtspbound", "cetsp", "control",
-                                          "scaling", "regimes", "firstrun", "verify", "all",
-                                          "report"])
+                                          "scaling", "regimes", "firstrun", "verify",
+                                          "corollary", "all", "report"])
     parser.add_argument("--time-limit", type=float, default=None,
                         help="seconds per instance and solver (default per suite: "
                              + ", ".join(f"{k} {v:g}" for k, v in DEFAULT_LIMITS.items()) + ")")
     parser.add_argument("--instances", default=None,
                         help="comma-separated instance names (default: the suite's set); "
-                             "cetsp: `large` for the 17 instances of 492-1,000 disks")
+                             "cetsp: `large` for the 17 instances of 492-1,000 disks; "
+                             "corollary: instance:m pairs, e.g. eil51:3")
     parser.add_argument("--m", default=None, help="mtsp: comma-separated vehicle counts")
     parser.add_argument("--max-nodes", type=int, default=250,
                         help="mtsp, mtspbound: skip larger")
-    parser.add_argument("--iterations", type=int, default=1000,
-                        help="mtspbound: Held-Karp subgradient steps per row")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--count", type=int, default=20, help="control: number of missions")
     parser.add_argument("--sizes", default=None,
@@ -65,6 +66,14 @@ def build_parser() -> argparse.ArgumentParser:
                         help="regimes: comma-separated families (default: all)")
     parser.add_argument("--before", default=None,
                         help="regimes: also plan every mission with this older commit")
+    parser.add_argument("--iterations", type=int, default=None,
+                        help="corollary: the planner's iteration budget per plan (default "
+                        f"{ITERATIONS['corollary']}; the suite plans by iterations, not by the "
+                        "clock); mtspbound: Held-Karp subgradient steps per row (default "
+                        f"{ITERATIONS['mtspbound']})")
+    parser.add_argument("--ratios", default=None,
+                        help="corollary: comma-separated pass radius / nearest-neighbour "
+                        "spacing ladder (default 0.3 down to 0.001)")
     parser.add_argument("--no-reference", action="store_true",
                         help="skip the plain OR-Tools runs in tsp and mtsp")
     parser.add_argument("--routing-commit", default=None,
@@ -88,7 +97,9 @@ def run(args: argparse.Namespace) -> int:
     names = args.instances.split(",") if args.instances else None
     for suite in suites:
         limit = args.time_limit if args.time_limit is not None else DEFAULT_LIMITS[suite]
-        _say(f"suite {suite}: {limit:g} s per instance")
+        _say(f"suite {suite}: " + (f"{args.iterations or ITERATIONS[suite]} iterations per plan"
+                                    if suite == "corollary"
+                                    else f"{limit:g} s per instance"))
         env = environment()  # the code this suite runs is the code at its start
         rows, settings = _run_suite(suite, args, names, limit)
         key = suite if not args.label else f"{suite}@{args.label}"
@@ -108,7 +119,8 @@ def _run_suite(suite: str, args: argparse.Namespace, names: list[str] | None,
 
         if suite == "mtspbound":
             return rs.run_mtsp_bounds(instances=names, ms=_vehicle_counts(args),
-                                      max_nodes=args.max_nodes, iterations=args.iterations,
+                                      max_nodes=args.max_nodes,
+                                      iterations=args.iterations or ITERATIONS[suite],
                                       report=_say)
         if suite == "tsp":
             return rs.run_tsp(instances=names, time_limit=limit, seed=args.seed,
@@ -129,6 +141,16 @@ def _run_suite(suite: str, args: argparse.Namespace, names: list[str] | None,
                            report=_say, families=args.families.split(",") if args.families
                            else None, polish_max_targets=args.polish_max_targets,
                            before=args.before)
+    if suite == "corollary":
+        from .corollary_suite import MISSIONS, RATIOS, run_corollary
+
+        missions = MISSIONS
+        if names:  # instance:m pairs
+            missions = tuple((n.split(":")[0], int(n.split(":")[1])) for n in names)
+        ratios = tuple(float(r) for r in args.ratios.split(",")) if args.ratios else RATIOS
+        return run_corollary(missions=missions, ratios=ratios,
+                             iterations=args.iterations or ITERATIONS[suite],
+                             seed=args.seed, report=_say)
     if suite == "firstrun":
         from .first_run import run_first_run
 

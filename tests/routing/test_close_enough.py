@@ -57,3 +57,40 @@ def test_nearest_segments_is_the_distance_to_the_closest_segment():
     brute = np.hypot(*(along - centres[:, None, None, :]).transpose(3, 0, 1, 2)).min(axis=2)
     np.testing.assert_allclose(gaps, brute.min(axis=1), atol=1e-3)
     np.testing.assert_array_equal(nearest, brute.argmin(axis=1))
+
+
+def test_only_the_changed_runs_are_solved_again():
+    """A position keeps its turning point when its disk has the same two neighbours as before
+    (the depot counts as -1 at both ends); a swap and an appended disk each give one run,
+    widened by the margin and clipped to the order."""
+    from tourplan.routing.close_enough import _changed_runs
+
+    before = np.arange(10)
+    assert _changed_runs(before, before, 2) == []
+    swapped = before.copy()
+    swapped[[4, 5]] = swapped[[5, 4]]  # 3..6 change neighbours: positions 3-6, widened by 1
+    assert _changed_runs(swapped, before, 1) == [(2, 8)]
+    assert _changed_runs(np.r_[before, 10], before, 3) == [(6, 11)]
+    assert _changed_runs(np.r_[0, 1, 5, 6, 7], np.arange(8), 0) == [(1, 3)]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_dropping_turning_points_keeps_every_disk_touched(seed):
+    """`_drop_passed` cuts out turning points only while every disk the tour touched is still
+    touched; a turning point off the straight line to a farther disk is cut when that line
+    touches its disk."""
+    from tourplan.geometry import shortest_through_disks
+    from tourplan.routing.close_enough import _drop_passed
+
+    rng = np.random.default_rng(seed)
+    centres = rng.uniform(-40, 40, (25, 2))
+    radii = rng.uniform(0.0, 12.0, 25)
+    order = rng.permutation(25)
+    points = shortest_through_disks(np.zeros(2), centres[order], radii[order], np.zeros(2))
+    keep = _drop_passed(centres, radii, np.zeros(2), order, points)
+    assert _touches(points[keep], centres, radii)
+    # Out to (19.5, 0) and back, via (10, 3): the chord from the depot passes (10, 0) within 5.
+    detour = np.array([[10.0, 3.0], [19.5, 0.0]])
+    lone = _drop_passed(np.array([[10.0, 0.0], [20.0, 0.0]]), np.array([5.0, 1.0]),
+                        np.zeros(2), np.arange(2), detour)
+    assert lone.tolist() == [False, True]

@@ -27,6 +27,16 @@ _KICK_WINDOW = 12  # a kick swaps two runs within this many turning points
 # bridges fit in 10 s, and on 7 of Mennell's instances the gap to the best known fell from
 # 0.7-8.5 % to 0.1-6.2 % (10 s each, 2-core EPYC under load).
 _REORDER_KICKS_PER_DISK = 15
+# A changed order re-solves its turning points only around what changed: the runs of
+# positions whose disk or neighbours differ from the tour it came from, widened by this many
+# positions each side, between the turning points kept on either side. Above
+# _LOCAL_SHARE of the order changed, the whole order is solved again.
+_LOCAL_MARGIN = 3
+_LOCAL_SHARE = 0.5
+# Starts besides the routing order: tours through the centres on distances less this share
+# of both radii (0: through the centres). With 0.3 added, rat195rdmRad came within 0.01 % of
+# its best known where both other starts led to 3.9 % (10 CPU-seconds, 2-core EPYC).
+_START_SHRINKS = (0.0, 0.3)
 
 
 @dataclass(frozen=True)
@@ -94,42 +104,90 @@ def _uncovered(centres: np.ndarray, radii: np.ndarray, ring: np.ndarray) -> np.n
     return np.flatnonzero(gap > radii * (1 + 1e-9) + 1e-12)
 
 
+@njit(cache=True)
+def _segment_gap(cx: float, cy: float, ax: float, ay: float, bx: float, by: float) -> float:
+    """Distance from (cx, cy) to the segment a -> b."""
+    dx, dy = bx - ax, by - ay
+    t = min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy) / max(dx * dx + dy * dy, 1e-300)))
+    return math.hypot(cx - ax - t * dx, cy - ay - t * dy)
+
+
 def _drop_passed(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray,
                  order: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Positions of `order` to keep: a disk whose turning point can be cut out (its two legs
     replaced by the chord) while the tour still touches it and every disk near those legs is
     dropped, the largest detours first. Returns a boolean mask over the order."""
-    ring = np.vstack([depot, points, depot])
-    keep = np.ones(len(order), dtype=bool)
-    prev_of = np.arange(-1, len(order) + 1)  # over ring indices: point i is ring[i + 1]
-    next_of = np.arange(1, len(order) + 3)
+    ring = np.ascontiguousarray(np.vstack([depot, points, depot]))
     detour = (np.hypot(*(ring[1:-1] - ring[:-2]).T) + np.hypot(*(ring[2:] - ring[1:-1]).T)
               - np.hypot(*(ring[2:] - ring[:-2]).T))
-    alive = np.ones(len(ring), dtype=bool)
-    for i in np.argsort(-detour, kind="stable"):
-        if detour[i] <= 1e-12:
-            break
+    candidates = np.argsort(-detour, kind="stable")
+    candidates = candidates[detour[candidates] > 1e-12]
+    return _drop_compiled(*_contiguous(centres), np.ascontiguousarray(radii, dtype=float),
+                          ring, candidates.astype(np.int64))
+
+
+@njit(cache=True)
+def _drop_compiled(centres: np.ndarray, radii: np.ndarray, ring: np.ndarray,
+                   candidates: np.ndarray) -> np.ndarray:
+    """`_drop_passed` after its detours: point i (ring[i + 1]) is cut out when every disk its
+    two legs touch is still touched by the chord or by another leg of the current tour."""
+    size = ring.shape[0]
+    keep = np.ones(size - 2, dtype=np.bool_)
+    prev_of = np.arange(-1, size - 1)
+    next_of = np.arange(1, size + 1)
+    for i in candidates:
         k = i + 1
         a, b = prev_of[k], next_of[k]
-        chord_a, chord_b = ring[a][None], ring[b][None]
-        # Disks touched by the two legs through point k are at risk; each must still be
-        # touched by the chord or by another leg of the tour.
-        legs_a = np.vstack([ring[a], ring[k]])
-        legs_b = np.vstack([ring[k], ring[b]])
-        near = _gaps(centres, legs_a, legs_b) <= radii * (1 + 1e-9)
-        risk = np.flatnonzero(near)
-        if len(risk):
-            live = np.flatnonzero(alive[:-1])
-            others = live[(live != a) & (live != k)]
-            d_other = (_gaps(centres[risk], ring[others], ring[next_of[others]]) if len(others)
-                       else np.full(len(risk), np.inf))
-            reach = np.minimum(d_other, _gaps(centres[risk], chord_a, chord_b))
-            if (reach > radii[risk] * (1 - 1e-9)).any():
-                continue
-        keep[i] = False
-        alive[k] = False
-        next_of[a], prev_of[b] = b, a
+        droppable = True
+        for j in range(centres.shape[0]):
+            cx, cy = centres[j, 0], centres[j, 1]
+            near = radii[j] * (1 + 1e-9)
+            if (_segment_gap(cx, cy, ring[a, 0], ring[a, 1], ring[k, 0], ring[k, 1]) > near
+                    and _segment_gap(cx, cy, ring[k, 0], ring[k, 1], ring[b, 0], ring[b, 1])
+                    > near):
+                continue  # not at risk
+            reach = radii[j] * (1 - 1e-9)
+            if _segment_gap(cx, cy, ring[a, 0], ring[a, 1], ring[b, 0], ring[b, 1]) <= reach:
+                continue  # the chord touches it
+            touched = False
+            s = 0
+            while s != size - 1:  # the other legs of the current tour
+                t = next_of[s]
+                if s != a and s != k and _segment_gap(cx, cy, ring[s, 0], ring[s, 1],
+                                                      ring[t, 0], ring[t, 1]) <= reach:
+                    touched = True
+                    break
+                s = t
+            if not touched:
+                droppable = False
+                break
+        if droppable:
+            keep[i] = False
+            next_of[a], prev_of[b] = b, a
     return keep
+
+
+def _changed_runs(order: np.ndarray, before: np.ndarray, margin: int) -> list[tuple[int, int]]:
+    """Runs [lo, hi) of positions of `order` whose turning points must be solved again after
+    `before` became `order`: a position is kept when its disk sat in `before` between the same
+    two neighbours (the depot at either end counts as -1); the others, widened by `margin`."""
+    where = {int(d): j for j, d in enumerate(before)}
+    padded_before = np.r_[-1, before, -1]
+    padded = np.r_[-1, order, -1]
+    changed = np.ones(len(order), dtype=bool)
+    for i, disk in enumerate(order.tolist()):
+        j = where.get(disk)
+        if (j is not None and padded_before[j] == padded[i]
+                and padded_before[j + 2] == padded[i + 2]):
+            changed[i] = False
+    at = np.flatnonzero(changed)
+    steps = np.zeros(len(order) + 1, dtype=np.int64)  # each change widened by the margin
+    np.add.at(steps, np.maximum(at - margin, 0), 1)
+    np.add.at(steps, np.minimum(at + margin + 1, len(order)), -1)
+    changed = np.cumsum(steps[:-1]) > 0
+    edges = np.diff(np.r_[0, changed.astype(np.int8), 0])
+    return list(zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist(),
+                    strict=True))
 
 
 def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray, *,
@@ -142,9 +200,11 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
     order (`tourplan.geometry.shortest_through_disks`, a second-order cone program); disks the
     tour crosses anyway lose their turning point (the tour is re-solved without them and any
     disk left untouched is put back where it is cheapest); the order is re-optimised as a tour
-    through the remaining points (iterated local search). The best tour that touches every
-    disk is returned; `order` lists only the disks that have a turning point, the others are
-    crossed in passing.
+    through the remaining points (iterated local search). Alternation starts from the routing
+    order and from tours through the centres (_START_SHRINKS); after a step that changes the
+    order only locally, only the changed runs' turning points are solved again. The best tour
+    that touches every disk is returned; `order` lists only the disks that have a turning
+    point, the others are crossed in passing.
 
     Budget: the first order gets half the seconds and 100 kicks per disk (at most 20,000) of
     its one-vehicle search; then one iteration of `stop` is one kick round (a double bridge of
@@ -167,7 +227,23 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
     routes = solve_routing(problem, stop=stop.share(0.5, iterations=_first_kicks(n)), seed=seed)
     state = seed_state(seed)
 
-    def turning(order: np.ndarray) -> np.ndarray:
+    def turning(order: np.ndarray, before: tuple[np.ndarray, np.ndarray] | None = None
+                ) -> np.ndarray:
+        """The shortest turning points of `order`; given the tour `before` it came from, only
+        the runs that changed are solved again, between the kept points on either side (a
+        feasible placement, 2-3 x cheaper per kick; the best tour is solved whole at the end)."""
+        if before is not None:
+            runs = _changed_runs(order, before[0], _LOCAL_MARGIN)
+            if sum(hi - lo for lo, hi in runs) <= _LOCAL_SHARE * len(order):
+                where = {int(d): j for j, d in enumerate(before[0])}
+                points = np.array([before[1][where[d]] if d in where else centres[d]
+                                   for d in order.tolist()]).reshape(-1, 2)
+                for lo, hi in runs:
+                    first = points[lo - 1] if lo > 0 else depot
+                    last = points[hi] if hi < len(order) else depot
+                    run = order[lo:hi]
+                    points[lo:hi] = shortest_through_disks(first, centres[run], radii[run], last)
+                return points
         return shortest_through_disks(depot, centres[order], radii[order], depot)
 
     def covering(order: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -178,12 +254,12 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
             if not len(missing):
                 return order, points
             legs = _nearest_segments(*_contiguous(centres[missing], ring[:-1], ring[1:]))[1]
-            order = list(order)
+            order_before, order = order, list(order)
             for leg, j in sorted(zip(legs.tolist(), missing.tolist(), strict=True),
                                  reverse=True):
                 order.insert(leg, j)
-            order = np.asarray(order)
-            points = turning(order)
+            order, before = np.asarray(order), (order_before, points)
+            points = turning(order, before)
         raise RuntimeError("close-enough tour: disks left untouched")  # pragma: no cover
 
     history: list[float] = []
@@ -195,7 +271,7 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
                 break
             keep = _drop_passed(centres, radii, depot, order, points)
             if not keep.all():
-                order, points = covering(order[keep], turning(order[keep]))
+                order, points = covering(order[keep], turning(order[keep], (order, points)))
             # Re-order as a tour through the current turning points (node 0 = the depot).
             ring = np.vstack([depot, points])
             size = len(order)
@@ -207,7 +283,7 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
                                       stall=kicks, state=state)
             candidate = order[np.asarray(relabelled) - 1]
             if not np.array_equal(candidate, order):
-                order, points = covering(candidate, turning(candidate))
+                order, points = covering(candidate, turning(candidate, (order, points)))
             length = _closed_length(depot, points)
             if length < best[0] * (1 - 1e-9):
                 best = (length, order, points)
@@ -216,21 +292,28 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
         history.append(best[0])
         return best
 
-    # Two starts: the close-enough routing order, and the tour through the centres.
+    # Starts: the close-enough routing order, and tours through the centres (_START_SHRINKS).
     starts = [np.asarray(routes.orders[0]) - 1]
-    centre_paths = NodePaths(RoutingProblem(spans, tuple(range(1, n + 1)), (0,), (0,), (1.0,)))
-    starts.append(np.asarray(route_search(centre_paths, 0, list(range(1, n + 1)),
-                                          kicks=_first_kicks(n), stall=10**9, state=state)) - 1)
+    for shrink in _START_SHRINKS:
+        shrunk = np.maximum(spans - shrink * (ring_radii[:, None] + ring_radii[None, :]), 0.0)
+        paths = NodePaths(RoutingProblem(shrunk, tuple(range(1, n + 1)), (0,), (0,), (1.0,)))
+        starts.append(np.asarray(route_search(paths, 0, list(range(1, n + 1)),
+                                              kicks=_first_kicks(n), stall=10**9,
+                                              state=state)) - 1)
     best = min((alternate(*covering(o, turning(o))) for o in starts), key=lambda b: b[0])
     kicks = 0
     while len(best[1]) >= 8 and not stop():
         # Perturb the best order by a local double bridge, then alternate again from there.
         order = double_bridge(best[1], state, window=_KICK_WINDOW)
         kicks += 1
-        trial = alternate(*covering(order, turning(order)))
+        trial = alternate(*covering(order, turning(order, best[1:])))
         if trial[0] < best[0] * (1 - 1e-9):
             best = trial
     length, order, points = best
+    whole = covering(order, turning(order))  # the best order's points solved as a whole
+    if _closed_length(depot, whole[1]) < length:
+        order, points = whole
+        length = _closed_length(depot, points)
     stats = CloseEnoughStats(routes.stats, tuple(history), kicks, len(order),
                              time.perf_counter() - started)
     log.info("close-enough tour: %.6g after %d passes", length, len(history) - 1)

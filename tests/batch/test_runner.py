@@ -17,6 +17,11 @@ from tourplan.io import read_mission, read_waypoints
 from tourplan.planner import plan
 from tourplan.verification import verify
 
+# A killed worker's nanny starts a new one, which imports tourplan (numba, OR-Tools, CasADi)
+# again: on a loaded 2-core machine that took over 60 s. Only a guard: the wait ends when
+# both workers are back.
+_WORKERS_BACK_S = 600
+
 
 def test_every_mission_is_accounted_for_and_plans_verify(cluster, study, make):
     """Good missions are planned on the workers and their files verify independently (and
@@ -59,7 +64,7 @@ def test_killed_worker_batch_still_completes(cluster, tmp_path, make):
     """A worker killed mid-run: the scheduler re-runs its tasks elsewhere, and the batch
     completes with every mission planned."""
     local, client = cluster
-    client.wait_for_workers(2, timeout=60)
+    client.wait_for_workers(2, timeout=_WORKERS_BACK_S)
     before = set(client.run(os.getpid).values())
     killed = []
 
@@ -73,7 +78,7 @@ def test_killed_worker_batch_still_completes(cluster, tmp_path, make):
     assert result.counts() == {"ok": 4}
     assert len(make.results(tmp_path / "out")) == 4
     assert all((tmp_path / "out" / f"s{i}" / "plan.json").is_file() for i in range(4))
-    client.wait_for_workers(2, timeout=60)
+    client.wait_for_workers(2, timeout=_WORKERS_BACK_S)
     assert set(client.run(os.getpid).values()) != before  # a worker really died
 
 
@@ -81,7 +86,7 @@ def test_lost_missions_are_recorded(cluster, tmp_path, make):
     """With no retries allowed (allowed-failures 0), the missions of a killed worker are
     rows with status lost and the reason; all others still finish."""
     local, client = cluster
-    client.wait_for_workers(2, timeout=60)
+    client.wait_for_workers(2, timeout=_WORKERS_BACK_S)
     saved = local.scheduler.allowed_failures
     local.scheduler.allowed_failures = 0
     busy: list[set[str]] = []
@@ -104,7 +109,7 @@ def test_lost_missions_are_recorded(cluster, tmp_path, make):
     assert all("worker lost" in r.error for r in lost)
     assert {r.name for r in lost} <= {key.split("-")[1] for key in busy[0]}
     assert not any((tmp_path / "out" / r.name).exists() for r in lost)
-    client.wait_for_workers(2, timeout=60)
+    client.wait_for_workers(2, timeout=_WORKERS_BACK_S)
 
 
 def test_simulate_missions(cluster, tmp_path, make):

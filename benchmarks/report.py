@@ -27,7 +27,7 @@ TARGETS = {
     "tsp": "mean gap <= 0.3 %, none above 1 % (10 s per instance)",
     "mtsp": "mean gap <= 0.5 %, none above 2 % against LKH-3 (60 s per instance, up to 250 "
             "nodes)",
-    "cetsp": "mean gap <= 2 %",
+    "cetsp": "mean gap <= 1 %, none above 3 % (10 s per instance, the 25 of up to 200 disks)",
     "control": "planner t_f <= 1.01 x baseline (median), >= 100x less wall time",
     "scaling": "100,000 targets x 50 vehicles: plan + verify <= 10 min and <= 8 GB; 10,000 x 20 "
                "<= 60 s; 2,000 x 10 <= 15 s",

@@ -30,7 +30,7 @@ from ..stop import Stop
 from ..verification import SATISFACTION_TOLERANCE
 from .approach import Approach
 from .shared import SharedVehicle
-from .trees import PathGraph, spanning_tree
+from .trees import PathGraph, PolyakSteps, spanning_tree
 
 __all__ = ["LowerBound", "lower_bound"]
 
@@ -170,27 +170,22 @@ def _held_karp(blocks: _Blocks, low: float, high: float, stop: Stop) -> tuple[fl
     T cap = HK(T) is approached from below, every T on the way refuted)."""
     graph, approach = blocks.graph, blocks.approach
     multipliers = np.zeros(graph.size)
-    refuted, seconds, scale, idle, steps, best = low, high, 2.0, 0, 0, -math.inf
+    refuted, seconds, steps = low, high, 0
+    ascent = PolyakSteps(aim=_AIM, patience=_PATIENCE)
     weights = graph.weights(approach.radii(seconds))
-    while scale > _SMALLEST_STEP and not stop():
+    while ascent.scale > _SMALLEST_STEP and not stop():
         steps += 1
         bound, slack = graph.lagrangian(weights, multipliers)
         flown = seconds * blocks.capacity
-        if bound > best:
-            best, idle = bound, 0
-        else:
-            idle += 1
-            if idle >= _PATIENCE:
-                scale, idle = 0.5 * scale, 0
+        ascent.record(bound)
         norm = float(slack @ slack)
         if bound > flown:
-            refuted, best = seconds, -math.inf
+            refuted, ascent.best = seconds, -math.inf  # a new T: its own best value
             seconds = bound / blocks.capacity
             weights = graph.weights(approach.radii(seconds))
         elif norm == 0.0:
             break  # the tree meets every degree limit: the relaxation is exact at this T
         if norm > 0.0:
-            step = scale * (_AIM * max(best, flown) - bound) / norm
-            multipliers += step * slack
+            multipliers += ascent.step(bound, max(ascent.best, flown), norm) * slack
             multipliers[0] = max(0.0, multipliers[0])  # the root's limit is an inequality
     return refuted, steps

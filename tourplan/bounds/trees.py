@@ -25,13 +25,15 @@ Larger radii (larger T) give smaller weights, so every such requirement weakens 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 from scipy.spatial import cKDTree
 
 from ..mission import Mission
 
-__all__ = ["PathGraph", "held_karp_bound", "spanning_tree"]
+__all__ = ["PathGraph", "PolyakSteps", "held_karp_bound", "spanning_tree"]
 
 _NEIGHBOURS = 8  # exact neighbours per target in the sparse bound; farther ones are bounded
 _CYCLE_AIM = 1.05  # Polyak steps aim this far above the best 1-tree value so far
@@ -128,23 +130,41 @@ def held_karp_bound(weights: np.ndarray, *, iterations: int = 1000) -> float:
         return 2.0 * float(weights[0, 1]) if n == 2 else 0.0
     rest = np.ascontiguousarray(weights[1:, 1:])
     penalties = np.zeros(n)
-    best, scale, idle = -np.inf, 2.0, 0
+    ascent = PolyakSteps(aim=_CYCLE_AIM, patience=_CYCLE_PATIENCE)
     for _ in range(iterations):
         value, degrees = _one_tree(weights, rest, penalties)
-        if value > best:
-            best, idle = value, 0
-        else:
-            idle += 1
-            if idle >= _CYCLE_PATIENCE:
-                scale, idle = 0.5 * scale, 0
-                if scale < _CYCLE_SMALLEST_STEP:
-                    break
+        ascent.record(value)
+        if ascent.scale < _CYCLE_SMALLEST_STEP:
+            break
         slack = degrees - 2.0
         norm = float(slack @ slack)
         if norm == 0.0:
             break  # the 1-tree is a cycle: the optimum itself
-        penalties += scale * (_CYCLE_AIM * best - value) / norm * slack
-    return float(best)
+        penalties += ascent.step(value, ascent.best, norm) * slack
+    return float(ascent.best)
+
+
+class PolyakSteps:
+    """The step of a subgradient ascent on a Lagrangian bound (Held and Karp): Polyak's,
+    towards `aim` x a target value, its scale halved after `patience` steps without a new
+    best value (every iterate is a bound, so the ascent need not be monotone)."""
+
+    def __init__(self, *, aim: float, patience: int) -> None:
+        self.aim, self.patience = aim, patience
+        self.best, self.scale, self._idle = -math.inf, 2.0, 0
+
+    def record(self, value: float) -> None:
+        """One iterate's value: a new best, or one more step without one."""
+        if value > self.best:
+            self.best, self._idle = value, 0
+        else:
+            self._idle += 1
+            if self._idle >= self.patience:
+                self.scale, self._idle = 0.5 * self.scale, 0
+
+    def step(self, value: float, target: float, norm: float) -> float:
+        """The multiplier step per unit of subgradient (norm: its squared length, > 0)."""
+        return self.scale * (self.aim * target - value) / norm
 
 
 def _one_tree(weights: np.ndarray, rest: np.ndarray, penalties: np.ndarray

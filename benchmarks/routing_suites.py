@@ -31,6 +31,8 @@ from tourplan.bounds.trees import held_karp_bound
 from tourplan.geometry import shortest_through_disks
 
 from .instances import (
+    BestKnown,
+    Instance,
     cetsp_instance,
     euclid_matrix,
     mtsp_instance,
@@ -235,14 +237,9 @@ def run_mtsp(*, instances: list[str] | None, ms: list[int] | None, time_limit: f
     `mtsp_references`)."""
     module = routing_module(commit)
     warm_up(module)
-    entries = _pick(mtsp_references(), instances or MTSP_DEFAULT, lambda e: e.instance)
-    if ms:
-        entries = [e for e in entries if e.m in ms]
+    entries = _mtsp_entries(instances, ms, max_nodes)
     rows = []
-    for number, entry in enumerate(entries, 1):
-        instance = mtsp_instance(entry)
-        if len(instance.points) > max_nodes:
-            continue
+    for number, (entry, instance) in enumerate(entries, 1):
         distances = euclid_matrix(instance.points)
         orders, wall, stats = _ours(module, distances, entry.m, time_limit, seed)
         _check_partition(orders, len(distances))
@@ -273,19 +270,23 @@ def run_mtsp(*, instances: list[str] | None, ms: list[int] | None, time_limit: f
     return rows, settings
 
 
+def _mtsp_entries(instances: list[str] | None, ms: list[int] | None,
+                  max_nodes: int) -> list[tuple[BestKnown, Instance]]:
+    """The min-max rows to run (the default set, or `instances`; only the `ms` vehicle counts
+    when given) with their instances, those of more than `max_nodes` nodes left out."""
+    entries = _pick(mtsp_references(), instances or MTSP_DEFAULT, lambda e: e.instance)
+    chosen = [(e, mtsp_instance(e)) for e in entries if not ms or e.m in ms]
+    return [(e, i) for e, i in chosen if len(i.points) <= max_nodes]
+
+
 def run_mtsp_bounds(*, instances: list[str] | None, ms: list[int] | None, max_nodes: int,
                     iterations: int, report: Report) -> tuple[list[dict], dict]:
     """The certified lower bound (`mtsp_bound.min_max_lower_bound`) of every min-max row that
     `run_mtsp` would run: a deterministic function of the instance and m, stored apart so the
     report joins it to any mtsp run by (instance, m)."""
-    entries = _pick(mtsp_references(), instances or MTSP_DEFAULT, lambda e: e.instance)
-    if ms:
-        entries = [e for e in entries if e.m in ms]
+    entries = _mtsp_entries(instances, ms, max_nodes)
     rows = []
-    for number, entry in enumerate(entries, 1):
-        instance = mtsp_instance(entry)
-        if len(instance.points) > max_nodes:
-            continue
+    for number, (entry, instance) in enumerate(entries, 1):
         began = time.perf_counter()
         bound = min_max_lower_bound(euclid_matrix(instance.points), entry.m,
                                     iterations=iterations)

@@ -71,6 +71,14 @@ def _closed_length(depot: np.ndarray, points: np.ndarray) -> float:
 
 
 @njit(cache=True)
+def _segment_gap(cx: float, cy: float, ax: float, ay: float, bx: float, by: float) -> float:
+    """Distance from (cx, cy) to the segment a -> b."""
+    dx, dy = bx - ax, by - ay
+    t = min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy) / max(dx * dx + dy * dy, 1e-300)))
+    return math.hypot(cx - ax - t * dx, cy - ay - t * dy)
+
+
+@njit(cache=True)
 def _nearest_segments(centres: np.ndarray, starts: np.ndarray,
                       ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For each centre, the distance to the nearest of the segments starts[k] -> ends[k]
@@ -78,13 +86,9 @@ def _nearest_segments(centres: np.ndarray, starts: np.ndarray,
     gaps = np.full(centres.shape[0], np.inf)
     nearest = np.zeros(centres.shape[0], dtype=np.int64)
     for k in range(starts.shape[0]):
-        ax, ay = starts[k, 0], starts[k, 1]
-        dx, dy = ends[k, 0] - ax, ends[k, 1] - ay
-        length2 = max(dx * dx + dy * dy, 1e-300)
         for i in range(centres.shape[0]):
-            t = min(1.0, max(0.0, ((centres[i, 0] - ax) * dx + (centres[i, 1] - ay) * dy)
-                             / length2))
-            gap = math.hypot(centres[i, 0] - ax - t * dx, centres[i, 1] - ay - t * dy)
+            gap = _segment_gap(centres[i, 0], centres[i, 1], starts[k, 0], starts[k, 1],
+                               ends[k, 0], ends[k, 1])
             if gap < gaps[i]:
                 gaps[i], nearest[i] = gap, k
     return gaps, nearest
@@ -102,14 +106,6 @@ def _uncovered(centres: np.ndarray, radii: np.ndarray, ring: np.ndarray) -> np.n
     """Indices of disks the closed polyline `ring` (first = last point) does not touch."""
     gap = _gaps(centres, ring[:-1], ring[1:])
     return np.flatnonzero(gap > radii * (1 + 1e-9) + 1e-12)
-
-
-@njit(cache=True)
-def _segment_gap(cx: float, cy: float, ax: float, ay: float, bx: float, by: float) -> float:
-    """Distance from (cx, cy) to the segment a -> b."""
-    dx, dy = bx - ax, by - ay
-    t = min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy) / max(dx * dx + dy * dy, 1e-300)))
-    return math.hypot(cx - ax - t * dx, cy - ay - t * dy)
 
 
 def _drop_passed(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray,

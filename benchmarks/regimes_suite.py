@@ -14,8 +14,9 @@ Families (each mission drawn from a Generator seeded by (seed, family, index)):
 Per mission: t_f at the planner's default limit for every seed (the spread is max/min over
 seeds), the best of `best_of` seeds at `long_limit`, the certified lower bound where the
 library has one, and (up to `polish_max_targets` targets) the optimal-control baseline
-polished from the seed-0 plan. With `before`, the same missions are planned by an older commit
-(its `tourplan plan` run in a subprocess from a copy of that commit), for before/after columns.
+polished from the seed-0 plan (its warm start only, at most `polish_seconds`). With `before`,
+the same missions are planned by an older commit (its `tourplan plan` run in a subprocess
+from a copy of that commit), for before/after columns.
 """
 
 from __future__ import annotations
@@ -149,7 +150,8 @@ def _old_tree(commit: str) -> Path:
 def run_regimes(*, missions: int, seeds: int, time_limit: float, long_limit: float,
                 best_of: int, seed: int, report: Callable[[str], None],
                 families: list[str] | None = None, polish_max_targets: int = 40,
-                before: str | None = None) -> tuple[list[dict], dict]:
+                polish_seconds: float = 600.0, before: str | None = None
+                ) -> tuple[list[dict], dict]:
     """Rows of per-mission quality measurements (see the module docstring)."""
     chosen = families or [*FAMILIES, "shipped"]
     old = _old_tree(before) if before else None
@@ -178,10 +180,11 @@ def run_regimes(*, missions: int, seeds: int, time_limit: float, long_limit: flo
             if bound is not None:
                 row.update(lower_bound=float(bound), ratio_to_bound=times[0] / float(bound))
             if len(mission.targets) <= polish_max_targets:
-                from tourplan.baseline import solve_baseline
+                from tourplan.baseline import BaselineParams, solve_baseline
 
                 began = time.perf_counter()
-                polished = solve_baseline(mission, initial=first, starts=0, seed=seed)
+                polished = solve_baseline(mission, initial=first, params=BaselineParams(
+                    starts=0, seed=seed, time_limit=polish_seconds))
                 row.update(polished_tf=polished.mission_time if polished.ok else None,
                            polish_wall_s=time.perf_counter() - began)
                 if polished.ok:
@@ -197,5 +200,6 @@ def run_regimes(*, missions: int, seeds: int, time_limit: float, long_limit: flo
     settings = {"missions_per_family": missions, "seeds": seeds, "time_limit_s": time_limit,
                 "long_limit_s": long_limit, "best_of": best_of, "seed": seed,
                 "families": chosen, "polish_max_targets": polish_max_targets,
+                "polish_seconds": polish_seconds,
                 "before_commit": before}
     return rows, settings

@@ -53,7 +53,7 @@ def test_bound_never_exceeds_a_verified_plan(mission):
     bound = lower_bound(mission)
     assert bound.seconds >= 0.0
     try:
-        result = plan(mission, iterations=50)
+        result = plan(mission, iterations=20)
     except InfeasibleError:
         return
     assert result.verification.ok

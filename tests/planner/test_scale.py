@@ -50,7 +50,7 @@ def test_sparse_plan_verifies_and_matches_the_dense_one(monkeypatch):
     monkeypatch.setattr(costs, "SPARSE_ABOVE", 200)
     monkeypatch.setattr(pipeline, "routing_problem", spied)
     sparse = plan(mission, iterations=50, seed=0)
-    assert kinds == [True]
+    assert kinds and all(kinds)  # every run of the iteration ladder routed sparse
     for result in (dense, sparse):
         check_plan(mission, result)
     assert sparse.mission_time <= 1.03 * dense.mission_time

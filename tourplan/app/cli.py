@@ -433,7 +433,8 @@ def build_parser() -> argparse.ArgumentParser:
                              "verify-and-repair (default 10)")
     plan_parser.add_argument("--iterations", type=int, default=None,
                              help="a fixed search budget instead of the clock: the same "
-                             "inputs and seed then give byte-identical outputs")
+                             "inputs and seed then give byte-identical outputs, and a "
+                             "larger budget never a worse plan")
     plan_parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     plan_parser.add_argument("--loiter-radius", type=_positive_float, default=None,
                              help="loiter circle radius in metres for vehicles without a turn "

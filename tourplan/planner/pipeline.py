@@ -13,7 +13,8 @@
    satisfied; a plan that cannot be repaired raises InfeasibleError. Then disks of targets
    with a large surplus are grown while the plan stays verified and gets faster.
 The reported mission time is always the verified one. The whole run spends one budget (a
-`Stop`): with an iteration budget, no stage reads the clock.
+`Stop`): with an iteration budget, no stage reads the clock, and the budget is spent as a
+ladder of such runs (`iteration_ladder`) so that a larger one never gives a worse plan.
 """
 
 from __future__ import annotations
@@ -22,12 +23,12 @@ import functools
 import logging
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from ..bounds import lower_bound
+from ..bounds import LowerBound, lower_bound
 from ..errors import InfeasibleError
 from ..geometry import visibility_disks
 from ..mission import MAX_COORDINATE, Mission, Sensor, Target, Vehicle
@@ -46,12 +47,12 @@ from .costs import routing_problem
 from .loiters import DiskState, assign_loiters, initial_state
 from .memory import check_memory
 from .params import PlannerParams
-from .polish import polish
+from .polish import PolishResult, polish
 from .repair import grow_surplus, repair
 from .stats import PlannerStats
 from .tours import order_for_turning, refine_and_verify, use_approach_radii
 
-__all__ = ["plan", "plan_with_confidence"]
+__all__ = ["plan", "plan_with_confidence", "iteration_ladder"]
 
 log = logging.getLogger("tourplan")
 
@@ -126,13 +127,105 @@ def load_kernels() -> None:
 
 
 def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> Plan:
-    """`plan` once its kernels are loaded."""
+    """`plan` once its kernels are loaded: one run on the clock, or the ladder of runs that an
+    iteration budget buys (`iteration_ladder`)."""
     started = time.perf_counter()
     callbacks.on_start(len(mission.targets), len(mission.vehicles))
     callbacks.on_phase("lower bound")
     # The bound takes a fixed number of steps, the same under any load; neither it nor
     # loading the compiled kernels is charged to the search's clock.
     bound = lower_bound(mission)
+    if params.iterations is None:
+        result = _plan_once(mission, params, callbacks, bound)
+    else:
+        result = _plan_ladder(mission, params, callbacks, bound)
+    result = replace(result, solver=replace(result.solver, wall_s=time.perf_counter() - started))
+    log.info("plan: t_f %.6g s, %.2f s", result.mission_time, result.solver.wall_s)
+    callbacks.on_end(result.mission_time)
+    return result
+
+
+def iteration_ladder(iterations: int) -> tuple[int, ...]:
+    """The budgets an iteration budget is spent on: 1, 2, 5, 10, 20, 50, ... up to it.
+
+    Each is a whole run of the planner and the fastest verified plan is returned, so the
+    runs a budget makes are a subset of those any larger budget makes: more iterations can
+    never give a worse plan (the search of one run is not prefix-consistent: its acceptance
+    threshold and OR-Tools' solution limit follow its budget). The series is the
+    instrument-dial one, so that round budgets are rungs themselves: the largest rung is at
+    least 0.4 of the budget, and all runs together cost less than twice it."""
+    rungs: list[int] = []
+    scale = 1
+    while True:
+        for step in (1, 2, 5):
+            if step * scale > iterations:
+                return tuple(rungs)
+            rungs.append(step * scale)
+        scale *= 10
+
+
+def _plan_ladder(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
+                 bound: LowerBound) -> Plan:
+    """The fastest verified plan over the runs of `iteration_ladder(params.iterations)`."""
+    best: Plan | None = None
+    failure: InfeasibleError | None = None
+    memo = _Memo()
+    for rung in iteration_ladder(params.iterations or 1):
+        record = _BestOnly(callbacks, f"{rung} of {params.iterations} iterations: ",
+                           math.inf if best is None else best.mission_time)
+        try:
+            candidate = _plan_once(mission, replace(params, iterations=rung), record, bound,
+                                   memo)
+        except InfeasibleError as error:
+            failure = error
+            continue
+        except KeyboardInterrupt:
+            if not (params.keep_best_on_interrupt and best is not None):
+                raise
+            return replace(best, solver=replace(best.solver, interrupted=True))
+        candidate = replace(candidate, solver=replace(candidate.solver, params=params,
+                                                      rung=rung))
+        if best is None or candidate.mission_time < best.mission_time:
+            best = candidate
+        if candidate.solver.interrupted:
+            return best
+    if best is None:
+        assert failure is not None
+        raise failure
+    return best
+
+
+class _BestOnly(PlanCallbacks):
+    """One rung's view of the caller's hooks: phases named with the rung, a best only when
+    it beats every earlier rung's, and no start or end of its own."""
+
+    def __init__(self, callbacks: PlanCallbacks, prefix: str, record: float) -> None:
+        self.callbacks, self.prefix, self.record = callbacks, prefix, record
+
+    def on_phase(self, phase: str) -> None:
+        self.callbacks.on_phase(self.prefix + phase)
+
+    def on_best(self, mission_time: float) -> None:
+        if mission_time < self.record:
+            self.record = mission_time
+            self.callbacks.on_best(mission_time)
+
+
+@dataclass
+class _Memo:
+    """What the runs of one ladder share. Under an iteration budget no stage reads the clock,
+    so refining and repairing a routing result, and polishing a plan, are functions of their
+    inputs: a rung that routes as an earlier one did reuses that work, and a polish that its
+    budget did not cut short (`PolishResult.budget_limited`) is what any larger one gives."""
+
+    variants: dict[tuple, _Variant] = field(default_factory=dict)
+    polishes: dict[tuple, PolishResult] = field(default_factory=dict)
+
+
+def _plan_once(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
+               bound: LowerBound, memo: _Memo | None = None) -> Plan:
+    """One run of the planner on `params`' budget (the stages in the module docstring)."""
+    started = time.perf_counter()
     stop = params.stop()
     callbacks.on_phase("visibility disks")
     disks = visibility_disks(mission)
@@ -158,7 +251,7 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> 
         routing_stop = _routing_stop(stop, params, each)
         try:
             variant = _plan_variant(mission, initial, disks.radii, shrink, routing_stop,
-                                    stop, params)
+                                    stop, params, memo)
         except InfeasibleError as error:
             failure = error
             continue
@@ -175,7 +268,7 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> 
         raise failure
     if not interrupted:
         best, number = _try_idling(mission, best, routing_seconds / len(shrinks), rounds_after,
-                                   stop, params, callbacks, number)
+                                   stop, params, callbacks, number, memo)
     if not _within_range(best.tours):
         raise InfeasibleError(
             f"the paths leave the accepted range of +-{MAX_COORDINATE:g} m (turns or loiters "
@@ -186,7 +279,7 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> 
     if params.polish and not interrupted and len(mission.targets) <= POLISH_MAX_TARGETS:
         callbacks.on_phase("polishing on the information yields")
         try:
-            polished = polish(mission, result, stop=_polish_stop(stop, params))
+            polished = _polished(mission, result, _polish_stop(stop, params), memo)
         except KeyboardInterrupt:
             if not params.keep_best_on_interrupt:
                 raise
@@ -204,14 +297,14 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> 
                                 and result is polished.plan else "refine-and-repair"),
                          interrupted=interrupted, wall_s=wall,
                          polish=None if polished is None else polished.stats())
-    log.info("plan: t_f %.6g s after %d repairs, %.2f s", result.mission_time, best.repairs, wall)
-    callbacks.on_end(result.mission_time)
+    log.info("plan run: t_f %.6g s after %d repairs, %.2f s", result.mission_time,
+             best.repairs, wall)
     return replace(result, solver=stats)
 
 
 def _try_idling(mission: Mission, best: _Variant, seconds: float, rounds_after: float,
                 stop: Stop, params: PlannerParams, callbacks: PlanCallbacks,
-                number: int) -> tuple[_Variant, int]:
+                number: int, memo: _Memo | None) -> tuple[_Variant, int]:
     """Replan with each free-end vehicle left at its start, and keep what is faster.
 
     Routing and refinement see a proxy of the true cost; with a slow or turn-limited vehicle
@@ -232,7 +325,7 @@ def _try_idling(mission: Mission, best: _Variant, seconds: float, rounds_after: 
         routing_stop = _routing_stop(stop, params, seconds)
         try:
             variant = _plan_variant(rest, initial_state(rest, pass_radii, params.loiter_radius),
-                                    pass_radii, best.shrink, routing_stop, stop, params)
+                                    pass_radii, best.shrink, routing_stop, stop, params, memo)
         except InfeasibleError:
             continue
         if variant.result.mission_time < best.result.mission_time:
@@ -269,6 +362,20 @@ def _polish_stop(stop: Stop, params: PlannerParams) -> Stop:
                                POLISH_ITERATIONS_PER_ITERATION * params.iterations))
 
 
+def _polished(mission: Mission, result: Plan, stop: Stop, memo: _Memo | None) -> PolishResult:
+    """`polish`, or an earlier rung's polish of the same plan where that one is what this
+    budget would give (see `_Memo`)."""
+    key = (tuple((tour.vehicle_id, tour.points.tobytes()) for tour in result.tours),
+           np.asarray(result.disk_radii).tobytes())
+    known = None if memo is None else memo.polishes.get(key)
+    if known is not None and not known.budget_limited:
+        return known
+    polished = polish(mission, result, stop=stop)
+    if memo is not None:
+        memo.polishes[key] = polished
+    return polished
+
+
 def plan_with_confidence(mission: Mission, confidence: float,
                          params: PlannerParams | None = None, *,
                          callbacks: PlanCallbacks | None = None, **options: Any) -> Plan:
@@ -299,13 +406,28 @@ class _Variant:
 
 
 def _plan_variant(mission: Mission, initial: DiskState, pass_radii: np.ndarray, shrink: float,
-                  routing_stop: Stop, stop: Stop, params: PlannerParams) -> _Variant:
+                  routing_stop: Stop, stop: Stop, params: PlannerParams,
+                  memo: _Memo | None = None) -> _Variant:
     """Route on costs with the disks shrunk by `shrink`, then refine, verify, repair, and grow
     surplus disks while the run's budget allows (repairs always run to a verified plan)."""
     state = initial.copy()
     problem = routing_problem(mission, state.radii, shrink,
                               state.loiter_sweep * state.loiter_radius)
     routes = solve_routing(problem, stop=routing_stop, seed=params.seed)
+    key = (tuple(v.id for v in mission.vehicles), shrink, routes.orders)
+    if memo is not None and key in memo.variants:
+        return replace(memo.variants[key], routing=routes.stats)
+    variant = _carried_through(mission, state, pass_radii, shrink, routes, stop, params)
+    if memo is not None:
+        memo.variants[key] = variant
+    return variant
+
+
+def _carried_through(mission: Mission, state: DiskState, pass_radii: np.ndarray,
+                     shrink: float, routes: Any, stop: Stop, params: PlannerParams
+                     ) -> _Variant:
+    """A routing result refined, verified, repaired and grown (`_plan_variant`'s work after
+    routing)."""
     orders = [list(o) for o in routes.orders]
     assign_loiters(mission, orders, state, params.loiter_radius)
     order_for_turning(mission, orders, state, stop)

@@ -92,6 +92,9 @@ class PolishResult:
     iterations: int  # IPOPT iterations, over all solves
     solves: int
     wall_s: float  # 0 under an iteration budget alone (the clock is not read)
+    # Whether the budget may have ended it: False when every solve had its full
+    # _SOLVE_ITERATIONS and no clock, so that any larger iteration budget does the same.
+    budget_limited: bool = True
 
     def stats(self) -> dict:
         """The record without the plan, for plan.json's solver section."""
@@ -123,8 +126,9 @@ def polish(mission: Mission, plan: Plan, *, stop: Stop, margin: float = 1e-4) ->
 
     def result(best: Plan, status: str, iterations: int, solves: int) -> PolishResult:
         wall = time.perf_counter() - began if clocked else 0.0
+        limited = clocked or stop.remaining_iterations() < _SOLVE_ITERATIONS
         record = PolishResult(best, best is not plan, status, before, best.mission_time,
-                              iterations, solves, wall)
+                              iterations, solves, wall, limited)
         if best is not plan:
             record = replace(record, plan=make_plan(
                 mission, best.tours, clusters=plan.clusters, disk_radii=plan.disk_radii,

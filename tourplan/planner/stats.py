@@ -17,7 +17,8 @@ class PlannerStats:
     cost_shrink: the close-enough cost factor of the winning routing variant; variants: how
     many were tried; routing: the winner's routing statistics; repairs / growth_rounds: the
     verify-and-repair rounds that shrank short disks and grew surplus ones; stage: which stage
-    produced the returned plan; interrupted: Ctrl-C ended the run early (keep-best);
+    produced the returned plan; rung: under an iteration budget, the budget of the ladder run
+    that produced it (see `iteration_ladder`); interrupted: Ctrl-C ended the run early (keep-best);
     confidence: the `--confidence` it was planned for, if any; polish: what the polish on the
     information yields did (accepted, status, t_f before and after, IPOPT iterations);
     wall_s: the whole run.
@@ -32,6 +33,7 @@ class PlannerStats:
     stage: str
     wall_s: float
     interrupted: bool = False
+    rung: int | None = None
     confidence: float | None = None
     conservative_required: tuple[float, ...] | None = None
     polish: dict | None = None
@@ -42,7 +44,7 @@ class PlannerStats:
         routing = self.routing.to_dict() if hasattr(self.routing, "to_dict") else self.routing
         record = {"name": self.name, **asdict(self.params), "cost_shrink": self.cost_shrink,
                   "variants": self.variants, "routing": routing, "repairs": self.repairs,
-                  "growth_rounds": self.growth_rounds, "stage": self.stage,
+                  "growth_rounds": self.growth_rounds, "stage": self.stage, "rung": self.rung,
                   "interrupted": self.interrupted, "polish": self.polish, "wall_s": self.wall_s}
         if self.confidence is not None:
             record["confidence"] = self.confidence

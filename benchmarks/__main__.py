@@ -62,6 +62,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--polish-max-targets", type=int, default=40,
                         help="regimes: polish with the optimal-control baseline up to this "
                         "many targets (0: never)")
+    parser.add_argument("--polish-seconds", type=float, default=600.0,
+                        help="regimes: the polish's budget per mission (no solve begins after "
+                        "it, none runs longer than a quarter of it; default 600)")
     parser.add_argument("--families", default=None,
                         help="regimes: comma-separated families (default: all)")
     parser.add_argument("--before", default=None,
@@ -140,6 +143,7 @@ def _run_suite(suite: str, args: argparse.Namespace, names: list[str] | None,
                            long_limit=args.long_limit, best_of=args.best_of, seed=args.seed,
                            report=_say, families=args.families.split(",") if args.families
                            else None, polish_max_targets=args.polish_max_targets,
+                           polish_seconds=args.polish_seconds,
                            before=args.before)
     if suite == "corollary":
         from .corollary_suite import MISSIONS, RATIOS, run_corollary

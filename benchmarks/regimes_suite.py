@@ -14,9 +14,10 @@ Families (each mission drawn from a Generator seeded by (seed, family, index)):
 Per mission: t_f at the planner's default limit for every seed (the spread is max/min over
 seeds), the best of `best_of` seeds at `long_limit`, the certified lower bound where the
 library has one, and (up to `polish_max_targets` targets) the optimal-control baseline
-polished from the seed-0 plan (its warm start only, at most `polish_seconds`). With `before`,
-the same missions are planned by an older commit (its `tourplan plan` run in a subprocess
-from a copy of that commit), for before/after columns.
+polished from the seed-0 plan (its warm start only; no solve begins after `polish_seconds`
+and none runs longer than a quarter of it). With `before`, the same missions are planned by an
+older commit (its `tourplan plan` run in a subprocess from a copy of that commit), for
+before/after columns.
 """
 
 from __future__ import annotations
@@ -184,7 +185,8 @@ def run_regimes(*, missions: int, seeds: int, time_limit: float, long_limit: flo
 
                 began = time.perf_counter()
                 polished = solve_baseline(mission, initial=first, params=BaselineParams(
-                    starts=0, seed=seed, time_limit=polish_seconds))
+                    starts=0, seed=seed, time_limit=polish_seconds,
+                    solve_time_limit=polish_seconds / 4))
                 row.update(polished_tf=polished.mission_time if polished.ok else None,
                            polish_wall_s=time.perf_counter() - began)
                 if polished.ok:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,7 +12,9 @@ from numpy.testing import assert_allclose
 
 from tourplan import Mission, Sensor, Target, Vehicle
 from tourplan.baseline import BaselineParams, BaselineStats, solve_baseline, visiting_orders
+from tourplan.baseline import solve as solve_module
 from tourplan.baseline import starts as starts_module
+from tourplan.stop import Stop
 from tourplan.verification import verify
 
 from .helpers import BANDWIDTH, QUICK, SPEED, approach_stop, vehicle
@@ -140,6 +143,22 @@ def test_a_spent_budget_starts_nothing_new(two_targets):
     stats = result.solver
     assert len(stats.starts) == 1 and len(stats.starts[0].solves) == 1
     assert stats.refinement is None and stats.budget_spent
+
+
+def test_the_time_limit_ends_a_running_solve(two_targets, monkeypatch):
+    """The budget is asked at every IPOPT iteration too: with a clock that runs out after
+    eight readings, the first solve stops there (User_Requested_Stop), where without a limit
+    it runs on to convergence."""
+    readings = iter([0.0] * 8 + [1e9] * 100_000)
+    monkeypatch.setattr(solve_module, "Stop", lambda seconds: Stop(
+        seconds=seconds, clock=lambda: next(readings)))
+    params = BaselineParams(nodes=20, starts=1, refine=False, max_iterations=300)
+    cut = solve_baseline(two_targets, params=replace(params, time_limit=1.0))
+    first = cut.solver.starts[0].solves[0]
+    assert first.status == "User_Requested_Stop" and first.iterations <= 8
+    assert cut.solver.budget_spent
+    free = solve_baseline(two_targets, params=params).solver.starts[0].solves[0]
+    assert free.converged and free.iterations > 8
 
 
 def test_a_start_far_behind_the_best_is_abandoned():

@@ -29,8 +29,8 @@ class BaselineParams:
     (0 only with a warm start); refine: solve the best start again on 2 x nodes; cold: run
     without the planner's warm start; max_iterations: IPOPT iterations per solve;
     solve_time_limit: wall seconds per IPOPT solve; time_limit: wall seconds for the whole
-    baseline (no new solve begins once spent). None means no limit, which keeps a run
-    reproducible under any CPU load.
+    baseline (once spent, the running solve ends and no new one begins). None means no
+    limit, which keeps a run reproducible under any CPU load.
     """
 
     nodes: int = 100

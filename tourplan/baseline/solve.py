@@ -8,8 +8,9 @@ start: when no solve beats the warm start's tours, those are returned (re-verifi
 that does not verify is returned too, marked (`plan.ok` and `stats.verified` False).
 
 `BaselineParams.time_limit` is the whole search's budget (a `tourplan.stop.Stop`, asked
-before each IPOPT run but the first): once spent, no new solve begins, and the best so far is
-returned. Each IPOPT run is capped by `solve_time_limit` on its own.
+before each IPOPT run but the first, and by IPOPT's iteration callback within each run): once
+spent, the running solve ends, no new one begins, and the best so far is returned. Each IPOPT
+run is also capped by `solve_time_limit` on its own.
 """
 
 from __future__ import annotations
@@ -139,7 +140,7 @@ def _solve_start(problem: Transcription, x0: np.ndarray, label: str, *,
     x, duals = x0, None
     if coarse:
         x, duals, run = problem.solve(x, factors, coarse=True, window=window,
-                                      quasi_newton=quasi_newton)
+                                      quasi_newton=quasi_newton, stop=stop)
         paths, plan, run = _verified(problem, x, run)
         solves.append(run)
         behind = plan.mission_time > abandon_above
@@ -150,7 +151,7 @@ def _solve_start(problem: Transcription, x0: np.ndarray, label: str, *,
         if round_ and _spent(stop):
             break
         x, duals, run = problem.solve(x, factors, window=window and duals is None,
-                                      quasi_newton=quasi_newton, multipliers=duals)
+                                      quasi_newton=quasi_newton, multipliers=duals, stop=stop)
         paths, plan, run = _verified(problem, x, run)
         solves.append(run)
         logger.info("baseline %s (N=%d, round %d): %s after %d iterations, t_f=%.6g, %s",

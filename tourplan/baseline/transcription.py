@@ -35,6 +35,7 @@ import numpy as np
 from ..geometry import CHORD_TOLERANCE, path_length
 from ..mission import Mission, Vehicle
 from ..nlp import arc_information, ca, sinc, straight_information
+from ..stop import Stop
 from .model import radii, regularisation, scaling
 from .starts import IDLE_WEIGHT, place_nodes
 from .stats import SolveRecord
@@ -113,6 +114,35 @@ class _Block:
     bends: ca.MX
     contribution: ca.MX
     information: ca.MX  # per target, nats, at the vehicle's end
+
+
+class _Deadline(ca.Callback):
+    """IPOPT's iteration callback: asks to stop (User_Requested_Stop) once `stop`'s clock is
+    spent, so that a run's time limit holds inside a solve, not only between solves."""
+
+    def __init__(self, sizes: dict[str, int]) -> None:
+        ca.Callback.__init__(self)
+        self.sizes = sizes
+        self.stop: Stop | None = None
+        self.construct("deadline", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "stop"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.sizes[ca.nlpsol_out(i)], 1)
+
+    def eval(self, arg: list) -> list[int]:
+        return [int(self.stop is not None and self.stop.remaining_seconds() <= 0)]
 
 
 class Transcription:
@@ -228,7 +258,10 @@ class Transcription:
             options["ipopt.max_wall_time"] = float(solve_time_limit)
         self._nlp = {"x": x, "f": objective, "g": ca.vertcat(*builder.constraints),
                      "p": ca.vertcat(factors, smoothing, eps2)}
-        self._options = options
+        nx, ng, n_p = (self._nlp[name].numel() for name in ("x", "g", "p"))
+        self._deadline = _Deadline({"f": 1, "x": nx, "lam_x": nx, "g": ng, "lam_g": ng,
+                                    "p": n_p, "lam_p": n_p})
+        self._options = {**options, "iteration_callback": self._deadline}
         self._solvers: dict[tuple[bool, bool], ca.Function] = {}
 
     def _solver(self, warm: bool, quasi_newton: bool) -> ca.Function:
@@ -342,14 +375,17 @@ class Transcription:
 
     def solve(self, x0: np.ndarray, factors: np.ndarray, *, coarse: bool = False,
               window: bool = False, quasi_newton: bool = False,
-              multipliers: tuple[np.ndarray, np.ndarray] | None = None
+              multipliers: tuple[np.ndarray, np.ndarray] | None = None,
+              stop: Stop | None = None
               ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], SolveRecord]:
         """One IPOPT run from x0 (and multipliers, for a re-solve) with requirement factors;
         the solution, its multipliers and the run's record (not yet verified).
 
         coarse: the coarse solve (see the module). window: keep the headings within
         _HEADING_WINDOW of x0's. quasi_newton: see `_solver`. A solve from a guess (no
-        multipliers) keeps every node within _TRUST_BOX of x0's."""
+        multipliers) keeps every node within _TRUST_BOX of x0's. stop: the run's budget;
+        the solve ends (User_Requested_Stop) at the first iteration after its clock is
+        spent."""
         started = time.perf_counter()
         solver = self._solver(multipliers is not None, quasi_newton)
         extra = {} if multipliers is None else {"lam_x0": multipliers[0],
@@ -357,8 +393,12 @@ class Transcription:
         lower, upper = self._bounds(x0, window=window, trust=multipliers is None)
         parameters = np.concatenate([factors, [_SMOOTHING if coarse else 0.0],
                                      self.eps2[coarse]])
-        result = solver(x0=x0, lbx=lower, ubx=upper, lbg=self.g_lower, ubg=self.g_upper,
-                        p=parameters, **extra)
+        self._deadline.stop = stop
+        try:
+            result = solver(x0=x0, lbx=lower, ubx=upper, lbg=self.g_lower, ubg=self.g_upper,
+                            p=parameters, **extra)
+        finally:
+            self._deadline.stop = None
         stats = solver.stats()
         record = SolveRecord(status=str(stats.get("return_status")),
                              iterations=int(stats.get("iter_count", -1)),

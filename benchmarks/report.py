@@ -189,16 +189,29 @@ def summary(key: str, rows: list[dict]) -> dict:
     if base == "corollary" and rows:
         out.update(_corollary_summary(rows))
     if base == "regimes" and rows:
-        families = sorted({r["family"] for r in rows})
-        out["families"] = {
-            f: {"median_spread": statistics.median(r["spread"] for r in rows if r["family"] == f),
-                "median_ratio_to_best": statistics.median(
-                    r["ratio_to_best"] for r in rows if r["family"] == f)}
-            for f in families}
+        out["families"] = {family: _family_summary([r for r in rows if r["family"] == family])
+                           for family in dict.fromkeys(r["family"] for r in rows)}
         out["max_spread"] = max(r["spread"] for r in rows)
         bounded = [r["ratio_to_bound"] for r in rows if r.get("ratio_to_bound")]
         if bounded:
             out["median_ratio_to_bound"] = statistics.median(bounded)
+        polished = [r["ratio_to_polish"] for r in rows if r.get("ratio_to_polish")]
+        if polished:
+            out["max_family_median_ratio_to_polish"] = max(
+                f["median_ratio_to_polish"] for f in out["families"].values()
+                if "median_ratio_to_polish" in f)
+    return out
+
+
+def _family_summary(rows: list[dict]) -> dict:
+    """One regimes family's medians (and its largest spread over seeds)."""
+    out = {"missions": len(rows), "median_spread": statistics.median(r["spread"] for r in rows),
+           "max_spread": max(r["spread"] for r in rows),
+           "median_ratio_to_best": statistics.median(r["ratio_to_best"] for r in rows)}
+    for key in ("ratio_to_polish", "ratio_to_bound"):
+        values = [r[key] for r in rows if r.get(key)]
+        if values:
+            out[f"median_{key}"] = statistics.median(values)
     return out
 
 
@@ -435,9 +448,11 @@ def _summary_text(key: str, stored: dict, bounds: dict) -> str:
         return (f"median t_f ratio {_fmt(s.get('median_tf_ratio'), 4)}, median wall ratio "
                 f"{_fmt(s.get('median_wall_ratio'), 4)} over {s['instances']}")
     if key == "regimes":
-        return (f"max spread over seeds {_fmt(s.get('max_spread'), 4)} (max/min t_f), median "
-                f"t_f / lower bound {_fmt(s.get('median_ratio_to_bound'), 3)}, over "
-                f"{s['instances']} missions")
+        return (f"max spread over seeds {_fmt(s.get('max_spread'), 4)} (max/min t_f), largest "
+                f"family median t_f / OC polish "
+                f"{_fmt(s.get('max_family_median_ratio_to_polish'), 4)}, median t_f / lower "
+                f"bound {_fmt(s.get('median_ratio_to_bound'), 3)}, over {s['instances']} "
+                "missions")
     if key == "corollary":
         limits = s.get("smallest_ratio", {})
         lowest = min(r["ratio_to_reference"] for r in limits.values())
@@ -517,11 +532,23 @@ def _first_run_table(suite: dict) -> list[str]:
 def _regimes_table(suite: dict) -> list[str]:
     header = ["mission", "targets", "vehicles", "sensor", "t_f", "spread", "best long",
               "/ best", "lower bound", "/ bound", "OC polish", "/ polish", "before", "wall s"]
-    body = [[r["instance"], r["size"], r["vehicles"], r["sensor"], r["tf"], r["spread"],
-             r["best_long"], r["ratio_to_best"], r.get("lower_bound"), r.get("ratio_to_bound"),
-             r.get("polished_tf"), r.get("ratio_to_polish"), r.get("before_tf"), r["wall_s"]]
+    body = [[r["instance"], r["size"], r["vehicles"], r["sensor"], r["tf"], _ratio(r["spread"]),
+             r["best_long"], _ratio(r["ratio_to_best"]), r.get("lower_bound"),
+             _ratio(r.get("ratio_to_bound")), r.get("polished_tf"),
+             _ratio(r.get("ratio_to_polish")), r.get("before_tf"), r["wall_s"]]
             for r in suite["rows"]]
-    return _table(header, body)
+    families = summary("regimes", suite["rows"]).get("families", {})
+    per_family = [[family, f["missions"], *(_ratio(f.get(key)) for key in (
+        "median_spread", "max_spread", "median_ratio_to_best", "median_ratio_to_polish",
+        "median_ratio_to_bound"))] for family, f in families.items()]
+    return _table(header, body) + ["", "Per family (medians over its missions):", ""] + _table(
+        ["family", "missions", "median spread", "max spread", "median / best",
+         "median / polish", "median / bound"], per_family)
+
+
+def _ratio(value: float | None) -> str | None:
+    """A ratio to four decimals (the targets it is read against are 1-2 %)."""
+    return None if value is None else f"{value:.4f}"
 
 
 def _corollary_table(suite: dict) -> list[str]:

@@ -395,7 +395,8 @@ def _baseline_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--time-limit", type=_positive_float, default=None,
                         help="seconds for the whole command (default: no limit); once spent, "
-                        "no new solve begins and the best verified result is returned")
+                        "the running solve ends, no new one begins and the best verified "
+                        "result is returned")
     parser.add_argument("--planner-time-limit", type=_positive_float, default=10.0,
                         help="the planner's time limit in seconds, for the warm start "
                         "(default 10)")

@@ -23,8 +23,9 @@ import functools
 import logging
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 
@@ -55,6 +56,8 @@ from .tours import order_for_turning, refine_and_verify, use_approach_radii
 __all__ = ["plan", "plan_with_confidence", "iteration_ladder"]
 
 log = logging.getLogger("tourplan")
+
+Candidate = TypeVar("Candidate")
 
 _MAX_REPAIRS = 40
 # Above this many targets only one cost factor is tried (routing is decomposed there, and
@@ -167,32 +170,68 @@ def iteration_ladder(iterations: int) -> tuple[int, ...]:
 def _plan_ladder(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
                  bound: LowerBound) -> Plan:
     """The fastest verified plan over the runs of `iteration_ladder(params.iterations)`."""
-    best: Plan | None = None
-    failure: InfeasibleError | None = None
+    fastest: _Fastest[Plan] = _Fastest(lambda plan: plan.mission_time,
+                                       params.keep_best_on_interrupt)
     memo = _Memo()
     for rung in iteration_ladder(params.iterations or 1):
         record = _BestOnly(callbacks, f"{rung} of {params.iterations} iterations: ",
-                           math.inf if best is None else best.mission_time)
-        try:
-            candidate = _plan_once(mission, replace(params, iterations=rung), record, bound,
-                                   memo)
-        except InfeasibleError as error:
-            failure = error
-            continue
-        except KeyboardInterrupt:
-            if not (params.keep_best_on_interrupt and best is not None):
-                raise
-            return replace(best, solver=replace(best.solver, interrupted=True))
-        candidate = replace(candidate, solver=replace(candidate.solver, params=params,
-                                                      rung=rung))
-        if best is None or candidate.mission_time < best.mission_time:
-            best = candidate
-        if candidate.solver.interrupted:
-            return best
-    if best is None:
-        assert failure is not None
-        raise failure
+                           fastest.record)
+        candidate = fastest.attempt(lambda rung=rung, record=record: _plan_once(
+            mission, replace(params, iterations=rung), record, bound, memo))
+        if candidate is not None:
+            candidate = replace(candidate, solver=replace(candidate.solver, params=params,
+                                                          rung=rung))
+            fastest.offer(candidate)
+        if candidate is not None and candidate.solver.interrupted:
+            fastest.interrupted = True  # that run returned its best on Ctrl-C
+        if fastest.interrupted:
+            break
+    best = fastest.result()
+    if fastest.interrupted:
+        return replace(best, solver=replace(best.solver, interrupted=True))
     return best
+
+
+class _Fastest(Generic[Candidate]):
+    """The fastest of a run's candidates (routing variants, ladder rungs): an infeasible one
+    is remembered (raised when no candidate succeeds), and Ctrl-C ends the search with the
+    best so far when `keep_on_interrupt` and there is one."""
+
+    def __init__(self, time_of: Callable[[Candidate], float], keep_on_interrupt: bool) -> None:
+        self.time_of, self.keep_on_interrupt = time_of, keep_on_interrupt
+        self.best: Candidate | None = None
+        self.failure: InfeasibleError | None = None
+        self.interrupted = False
+
+    @property
+    def record(self) -> float:
+        return math.inf if self.best is None else self.time_of(self.best)
+
+    def attempt(self, make: Callable[[], Candidate]) -> Candidate | None:
+        """make(), or None when it is infeasible or interrupted (see the class)."""
+        try:
+            return make()
+        except InfeasibleError as error:
+            self.failure = error
+        except KeyboardInterrupt:
+            if not (self.keep_on_interrupt and self.best is not None):
+                raise
+            self.interrupted = True
+        return None
+
+    def offer(self, candidate: Candidate) -> bool:
+        """Keep `candidate` if it is the fastest so far; True when it is."""
+        if self.best is not None and self.time_of(candidate) >= self.record:
+            return False
+        self.best = candidate
+        return True
+
+    def result(self) -> Candidate:
+        """The fastest candidate; the last infeasibility when there is none."""
+        if self.best is None:
+            assert self.failure is not None
+            raise self.failure
+        return self.best
 
 
 class _BestOnly(PlanCallbacks):
@@ -238,34 +277,24 @@ def _plan_once(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks
                     if stop.clocked else 0.0)
     routing_seconds = max(0.2 * params.time_limit,
                           _ROUTING_SHARE * params.time_limit - len(shrinks) * rounds_after)
-    best: _Variant | None = None
-    failure: InfeasibleError | None = None
-    interrupted = False
+    fastest: _Fastest[_Variant] = _Fastest(lambda variant: variant.result.mission_time,
+                                           params.keep_best_on_interrupt)
     number = 0
     for number, shrink in enumerate(shrinks, 1):
         each = routing_seconds / len(shrinks)
-        if best is not None and stop.remaining_seconds() < each + rounds_after:
+        if fastest.best is not None and stop.remaining_seconds() < each + rounds_after:
             number -= 1
             break  # no time for another variant
         callbacks.on_phase(f"routing and repairing, variant {number}/{len(shrinks)}")
         routing_stop = _routing_stop(stop, params, each)
-        try:
-            variant = _plan_variant(mission, initial, disks.radii, shrink, routing_stop,
-                                    stop, params, memo)
-        except InfeasibleError as error:
-            failure = error
-            continue
-        except KeyboardInterrupt:
-            if not (params.keep_best_on_interrupt and best is not None):
-                raise
-            interrupted = True
+        variant = fastest.attempt(lambda shrink=shrink, routing_stop=routing_stop: _plan_variant(
+            mission, initial, disks.radii, shrink, routing_stop, stop, params, memo))
+        if fastest.interrupted:
             break
-        if best is None or variant.result.mission_time < best.result.mission_time:
-            best = variant
-            callbacks.on_best(best.result.mission_time)
-    if best is None:
-        assert failure is not None
-        raise failure
+        if variant is not None and fastest.offer(variant):
+            callbacks.on_best(variant.result.mission_time)
+    best = fastest.result()
+    interrupted = fastest.interrupted
     if not interrupted:
         best, number = _try_idling(mission, best, routing_seconds / len(shrinks), rounds_after,
                                    stop, params, callbacks, number, memo)

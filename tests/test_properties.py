@@ -33,11 +33,12 @@ PROPERTY = settings(max_examples=EXAMPLES, deadline=None, derandomize=not SOAK,
 
 
 @st.composite
-def missions(draw: st.DrawFn) -> Mission:
-    """A small mission: 1-6 targets, spread or in a cluster, 1-3 vehicles of mixed kinds."""
+def missions(draw: st.DrawFn, sizes: tuple[int, int] = (1, 6)) -> Mission:
+    """A small mission: 1-6 targets (or `sizes`), spread or in a cluster, 1-3 vehicles of
+    mixed kinds."""
     seed = draw(st.integers(0, 2**32 - 1))
     rng = np.random.default_rng(seed)
-    n = draw(st.integers(1, 6))
+    n = draw(st.integers(*sizes))
     extent = 10 ** rng.uniform(0.5, 2.5)
     clustered = draw(st.booleans())
     centre = rng.uniform(-extent, extent, 2)
@@ -68,6 +69,24 @@ def test_every_emitted_plan_verifies(mission):
         assert str(error).strip() and "\n" not in str(error)
         return
     check_plan(mission, result)
+
+
+@settings(max_examples=200 if SOAK else 4, deadline=None, derandomize=not SOAK,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(mission=missions(sizes=(13, 16)),
+       budgets=st.lists(st.integers(1, 12), min_size=2, max_size=2, unique=True))
+def test_a_larger_iteration_budget_never_gives_a_slower_plan(mission, budgets):
+    """Random missions beyond exact routing (13-16 targets): the plan at the larger of two
+    iteration budgets verifies and is at most as slow as the one at the smaller (the
+    ladder's runs nest, and the runs they share must give the same plans)."""
+    small, large = sorted(budgets)
+    try:
+        before = plan(mission, iterations=small, seed=0)
+    except InfeasibleError:
+        return
+    after = plan(mission, iterations=large, seed=0)
+    check_plan(mission, after)
+    assert after.mission_time <= before.mission_time, (small, large)
 
 
 def _determinism_mission() -> Mission:

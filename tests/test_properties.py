@@ -19,6 +19,7 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from benchmarks.regimes_suite import family_mission
 from tourplan import Mission, Sensor, Target, Vehicle
 from tourplan.errors import InfeasibleError
 from tourplan.io import waypoints_csv
@@ -33,12 +34,11 @@ PROPERTY = settings(max_examples=EXAMPLES, deadline=None, derandomize=not SOAK,
 
 
 @st.composite
-def missions(draw: st.DrawFn, sizes: tuple[int, int] = (1, 6)) -> Mission:
-    """A small mission: 1-6 targets (or `sizes`), spread or in a cluster, 1-3 vehicles of
-    mixed kinds."""
+def missions(draw: st.DrawFn) -> Mission:
+    """A small mission: 1-6 targets, spread or in a cluster, 1-3 vehicles of mixed kinds."""
     seed = draw(st.integers(0, 2**32 - 1))
     rng = np.random.default_rng(seed)
-    n = draw(st.integers(*sizes))
+    n = draw(st.integers(1, 6))
     extent = 10 ** rng.uniform(0.5, 2.5)
     clustered = draw(st.booleans())
     centre = rng.uniform(-extent, extent, 2)
@@ -71,19 +71,20 @@ def test_every_emitted_plan_verifies(mission):
     check_plan(mission, result)
 
 
-@settings(max_examples=200 if SOAK else 4, deadline=None, derandomize=not SOAK,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-@given(mission=missions(sizes=(13, 16)),
-       budgets=st.lists(st.integers(1, 12), min_size=2, max_size=2, unique=True))
-def test_a_larger_iteration_budget_never_gives_a_slower_plan(mission, budgets):
-    """Random missions beyond exact routing (13-16 targets): the plan at the larger of two
-    iteration budgets verifies and is at most as slow as the one at the smaller (the
-    ladder's runs nest, and the runs they share must give the same plans)."""
+@settings(max_examples=100 if SOAK else 3, deadline=None, derandomize=not SOAK,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(family=st.sampled_from(["turn_fixed_ends", "mixed_speeds"]),
+       index=st.integers(0, 10**6),
+       budgets=st.lists(st.integers(1, 25), min_size=2, max_size=2, unique=True))
+def test_a_larger_iteration_budget_never_gives_a_slower_plan(family, index, budgets):
+    """Missions of the regimes suite's families where the budget matters (15-30 targets,
+    fixed ends and turn radii, or mixed speeds; one run of 20 iterations was slower than one
+    of 10 there): the plan at the larger of two iteration budgets verifies and is at most as
+    slow as the one at the smaller (the ladder's runs nest, and the runs they share must
+    give the same plans)."""
+    mission = family_mission(family, index)
     small, large = sorted(budgets)
-    try:
-        before = plan(mission, iterations=small, seed=0)
-    except InfeasibleError:
-        return
+    before = plan(mission, iterations=small, seed=0)
     after = plan(mission, iterations=large, seed=0)
     check_plan(mission, after)
     assert after.mission_time <= before.mission_time, (small, large)

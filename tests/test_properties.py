@@ -84,8 +84,11 @@ def test_a_larger_iteration_budget_never_gives_a_slower_plan(family, index, budg
     give the same plans)."""
     mission = family_mission(family, index)
     small, large = sorted(budgets)
-    before = plan(mission, iterations=small, seed=0)
-    after = plan(mission, iterations=large, seed=0)
+    try:
+        before = plan(mission, iterations=small, seed=0)
+    except InfeasibleError:
+        return  # nothing to compare against
+    after = plan(mission, iterations=large, seed=0)  # its rungs include the smaller one's
     check_plan(mission, after)
     assert after.mission_time <= before.mission_time, (small, large)
 

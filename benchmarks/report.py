@@ -195,11 +195,10 @@ def summary(key: str, rows: list[dict]) -> dict:
         bounded = [r["ratio_to_bound"] for r in rows if r.get("ratio_to_bound")]
         if bounded:
             out["median_ratio_to_bound"] = statistics.median(bounded)
-        polished = [r["ratio_to_polish"] for r in rows if r.get("ratio_to_polish")]
+        polished = [f["median_ratio_to_polish"] for f in out["families"].values()
+                    if "median_ratio_to_polish" in f]
         if polished:
-            out["max_family_median_ratio_to_polish"] = max(
-                f["median_ratio_to_polish"] for f in out["families"].values()
-                if "median_ratio_to_polish" in f)
+            out["max_family_median_ratio_to_polish"] = max(polished)
     return out
 
 
@@ -532,23 +531,18 @@ def _first_run_table(suite: dict) -> list[str]:
 def _regimes_table(suite: dict) -> list[str]:
     header = ["mission", "targets", "vehicles", "sensor", "t_f", "spread", "best long",
               "/ best", "lower bound", "/ bound", "OC polish", "/ polish", "before", "wall s"]
-    body = [[r["instance"], r["size"], r["vehicles"], r["sensor"], r["tf"], _ratio(r["spread"]),
-             r["best_long"], _ratio(r["ratio_to_best"]), r.get("lower_bound"),
-             _ratio(r.get("ratio_to_bound")), r.get("polished_tf"),
-             _ratio(r.get("ratio_to_polish")), r.get("before_tf"), r["wall_s"]]
+    body = [[r["instance"], r["size"], r["vehicles"], r["sensor"], r["tf"], _fmt(r["spread"], 4),
+             r["best_long"], _fmt(r["ratio_to_best"], 4), r.get("lower_bound"),
+             _fmt(r.get("ratio_to_bound"), 4), r.get("polished_tf"),
+             _fmt(r.get("ratio_to_polish"), 4), r.get("before_tf"), r["wall_s"]]
             for r in suite["rows"]]
     families = summary("regimes", suite["rows"]).get("families", {})
-    per_family = [[family, f["missions"], *(_ratio(f.get(key)) for key in (
+    per_family = [[family, f["missions"], *(_fmt(f.get(key), 4) for key in (
         "median_spread", "max_spread", "median_ratio_to_best", "median_ratio_to_polish",
         "median_ratio_to_bound"))] for family, f in families.items()]
     return _table(header, body) + ["", "Per family (medians over its missions):", ""] + _table(
         ["family", "missions", "median spread", "max spread", "median / best",
          "median / polish", "median / bound"], per_family)
-
-
-def _ratio(value: float | None) -> str | None:
-    """A ratio to four decimals (the targets it is read against are 1-2 %)."""
-    return None if value is None else f"{value:.4f}"
 
 
 def _corollary_table(suite: dict) -> list[str]:

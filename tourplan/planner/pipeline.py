@@ -33,7 +33,7 @@ from ..bounds import LowerBound, lower_bound
 from ..errors import InfeasibleError
 from ..geometry import visibility_disks
 from ..mission import MAX_COORDINATE, Mission, Sensor, Target, Vehicle
-from ..routing import solve_routing
+from ..routing import Routes, solve_routing
 from ..stop import Stop
 from ..tours import Plan, Tour
 from ..verification import (
@@ -453,7 +453,7 @@ def _plan_variant(mission: Mission, initial: DiskState, pass_radii: np.ndarray, 
 
 
 def _carried_through(mission: Mission, state: DiskState, pass_radii: np.ndarray,
-                     shrink: float, routes: Any, stop: Stop, params: PlannerParams
+                     shrink: float, routes: Routes, stop: Stop, params: PlannerParams
                      ) -> _Variant:
     """A routing result refined, verified, repaired and grown (`_plan_variant`'s work after
     routing)."""

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from tourplan.stop import Stop
+from tourplan.stop import Deadline, OutOfTime, Stop
 
 
 class FakeClock:
@@ -74,3 +74,20 @@ def test_bad_budgets_are_refused(kwargs):
     """A budget that cannot run is a ValueError, not a silent default."""
     with pytest.raises(ValueError):
         Stop(**kwargs)
+
+
+def test_a_deadline_fires_only_once_armed_and_passed():
+    """Unarmed, a deadline never fires and limits no solver; armed, every grant of a Stop
+    that carries it is a checkpoint that raises OutOfTime once it has passed."""
+    clock = FakeClock()
+    deadline = Deadline(5.0, clock=clock)
+    stop = Stop(iterations=100, deadline=deadline)
+    clock.now = 6.0
+    assert stop.grant(3) == 3 and stop.wall_limit() is None  # not armed: work goes on
+    deadline.arm()
+    with pytest.raises(OutOfTime):
+        stop.grant(1)
+    with pytest.raises(OutOfTime):
+        stop.share(0.5).checkpoint()  # a phase's share carries the deadline
+    clock.now = 1.0
+    assert stop.wall_limit() == pytest.approx(4.0) and stop.grant(1) == 1

@@ -102,3 +102,16 @@ def test_without_improvement_the_first_solution_is_returned():
     routes = solve_routing(problem, stop=Stop(iterations=50), improve=False)
     assert routes.stats.start == "ortools" and routes.stats.improvement_moves == 0
     assert routes.makespan == routes.stats.start_makespan
+
+
+def test_a_continued_search_never_loses_its_start():
+    """Routes continued from an earlier call (`start`) are never longer than it (the search
+    keeps its best from the start's orders on), and exact routes come back as they were."""
+    problem = _problem(40, (1.0, 2.0))
+    first = solve_routing(problem, stop=Stop(iterations=20), seed=1)
+    more = solve_routing(problem, stop=Stop(iterations=200), seed=2, start=first)
+    assert more.makespan <= first.makespan + 1e-9 and more.stats.start == "continued"
+    assert sorted(v for o in more.orders for v in o) == list(problem.visits)
+    small = _problem(4, (1.0,))
+    exact = solve_routing(small, stop=Stop(iterations=5))
+    assert solve_routing(small, stop=Stop(iterations=5), start=exact) is exact

@@ -81,13 +81,14 @@ def ortools_routes(problem: RoutingProblem, *, stop: Stop
     parameters.local_search_metaheuristic = (
         routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH)
     solution_limit = None if stop.iterations is None else int(stop.remaining_iterations())
-    time_limit = stop.remaining_seconds() if stop.clocked else None
+    time_limit = stop.wall_limit()
     if solution_limit is not None:
         parameters.solution_limit = max(1, solution_limit)
     parameters.time_limit.FromMilliseconds(
         max(1, int(1000 * (_NO_TIME_LIMIT_S if time_limit is None else time_limit))))
     started = time.perf_counter()  # for the statistics only
     solution = routing.SolveWithParameters(parameters)
+    stop.checkpoint()  # a search that a deadline cut short is abandoned
     if solution is None:
         raise RuntimeError(f"OR-Tools found no routes (status {routing.status()})")
     orders = []

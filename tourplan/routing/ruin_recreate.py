@@ -41,7 +41,7 @@ log = logging.getLogger("tourplan")
 
 
 def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *, stop: Stop,
-                    seed: int = 0) -> tuple[list[list[int]], int]:
+                    seed: int = 0, polished: bool = False) -> tuple[list[list[int]], int]:
     """Routes of lower makespan from `orders`, and the iterations run.
 
     One iteration is, for one vehicle, one kick of the iterated local search (see
@@ -50,7 +50,9 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
     optimisation of each route before and after, and the final moves off the longest route
     (at most 10,000, each strictly lowering the larger of two route times), are bounded work
     of their own that the stop does not count. The search also ends when 20,000 + 200 per
-    visit rounds bring no new best. Assumes symmetric distances (2-opt reverses runs).
+    visit rounds bring no new best. `polished`: the orders are this function's own result
+    (a search continued), so the local optimisation before is skipped. Assumes symmetric
+    distances (2-opt reverses runs).
     """
     paths = NodePaths(problem)
     state = seed_state(seed)
@@ -61,9 +63,11 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
     if problem.num_vehicles == 1:
         order, kicks = improve_route(paths, 0, orders[0], stop=stop, state=state)
         return [order], kicks
-    orders = [route_search(paths, v, o, kicks=10 * len(o), stall=1000, state=state)
-              for v, o in enumerate(orders)]
-    orders, moved = _transfers(paths, orders, stop=stop)
+    moved = 0
+    if not polished:
+        orders = [route_search(paths, v, o, kicks=10 * len(o), stall=1000, state=state)
+                  for v, o in enumerate(orders)]
+        orders, moved = _transfers(paths, orders, stop=stop)
     search = _RuinRecreate(paths, orders, state)
     best_orders, best_key = [list(o) for o in search.orders], _key(search.times)
     phase = stop.share(1.0)  # the threshold falls over what is left of the budget

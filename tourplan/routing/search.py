@@ -14,7 +14,7 @@ from .or_tools import ORTOOLS_MAX_NODES, ortools_routes
 from .problem import OrToolsStats, Routes, RoutingProblem, RoutingStats, route_times
 from .ruin_recreate import improve_min_max
 
-__all__ = ["search_routes"]
+__all__ = ["continued_routes", "search_routes"]
 
 log = logging.getLogger("tourplan")
 
@@ -77,4 +77,20 @@ def search_routes(problem: RoutingProblem, *, stop: Stop, seed: int = 0,
                          improvement_moves=moves)
     log.info("routing: makespan %.6g s (first solution %.6g s)", stats.makespan,
              start_makespan)
+    return Routes(tuple(tuple(o) for o in orders), times, stats)
+
+
+def continued_routes(problem: RoutingProblem, start: Routes, *, stop: Stop,
+                     seed: int = 0) -> Routes:
+    """The search that found `start` (routes of this problem) continued on the budget
+    `stop`: no new first solution, and the improvement phase from `start`'s orders. Exact
+    or empty routes are returned as they are: there is nothing to improve."""
+    if start.stats.solver in ("exact", "none"):
+        return start
+    started = time.perf_counter()  # for the statistics only
+    orders, moves = improve_min_max(problem, start.orders, stop=stop, seed=seed, polished=True)
+    times = route_times(problem, orders)
+    stats = RoutingStats("search", float(times.max()), time.perf_counter() - started,
+                         start="continued", start_makespan=start.stats.makespan,
+                         improvement_moves=moves, decomposed=start.stats.decomposed)
     return Routes(tuple(tuple(o) for o in orders), times, stats)

@@ -205,10 +205,10 @@ def test_a_full_disk_at_the_end_is_one_line_and_leaves_nothing(mission_files, ca
 
 def test_no_polish_plans_without_the_polish(mission_files):
     """--no-polish reaches the planner: the polish left no record in plan.json (on this
-    2-target mission it runs, and records what IPOPT did, when not skipped)."""
+    2-target mission it runs from rung 10, and records what IPOPT did, when not skipped)."""
     out = mission_files / "out"
     assert main(["plan", str(mission_files / "targets.csv"), "--vehicles",
-                 str(mission_files / "vehicles.csv"), "--out", str(out), "--iterations", "3",
+                 str(mission_files / "vehicles.csv"), "--out", str(out), "--iterations", "10",
                  "--no-picture", "-q"]) == 0
     assert json.loads((out / "plan.json").read_text())["solver"]["polish"] is not None
     assert main(["plan", str(mission_files / "targets.csv"), "--vehicles",

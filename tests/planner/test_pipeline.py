@@ -127,7 +127,7 @@ def test_interrupt_keeps_the_best_verified_plan_when_asked(monkeypatch):
     back (verified, marked interrupted); without it the interrupt propagates."""
     import tourplan.planner.pipeline as planner
 
-    real = planner._plan_variant
+    real = planner._carried_through
     calls = []
 
     def interrupted_after_one(*args, **kwargs):
@@ -136,7 +136,7 @@ def test_interrupt_keeps_the_best_verified_plan_when_asked(monkeypatch):
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(planner, "_plan_variant", interrupted_after_one)
+    monkeypatch.setattr(planner, "_carried_through", interrupted_after_one)
     mission = _random_mission(3, Sensor.LOW_SNR, n=5, m=1)
     result = plan(mission, keep_best_on_interrupt=True, **FAST)
     assert result.ok and result.solver.interrupted and verify(mission, result.paths).ok

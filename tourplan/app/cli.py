@@ -430,8 +430,9 @@ def build_parser() -> argparse.ArgumentParser:
     _mission_arguments(plan_parser)
     plan_parser.add_argument("--out", required=True, help="output folder")
     plan_parser.add_argument("--time-limit", type=_positive_float, default=10.0,
-                             help="seconds for the whole run: routing, refinement and "
-                             "verify-and-repair (default 10)")
+                             help="seconds for the whole run: the search goes on until "
+                             "then and keeps its fastest verified plan; more time never "
+                             "gives a worse one (default 10)")
     plan_parser.add_argument("--iterations", type=int, default=None,
                              help="a fixed search budget instead of the clock: the same "
                              "inputs and seed then give byte-identical outputs, and a "

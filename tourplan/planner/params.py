@@ -14,10 +14,11 @@ __all__ = ["PlannerParams"]
 class PlannerParams:
     """How `tourplan.plan` searches.
 
-    time_limit: seconds for the whole run (routing, refinement, verify-and-repair).
-    iterations: a fixed search budget instead of the clock; the same inputs and seed then give
-        the same plan on any machine and under any load (time_limit is then not consulted),
-        and a larger budget never a worse one (it is spent as `iteration_ladder`'s runs).
+    time_limit: seconds for the whole run: the search (one fixed sequence of rungs, see
+        `iteration_ladder`) is cut there, so more time never gives a worse plan.
+    iterations: a fixed search budget instead of the clock: the rungs up to it. The same
+        inputs and seed then give the same plan on any machine and under any load
+        (time_limit is then not consulted), and a larger budget never a worse one.
     seed: the search's random seed. loiter_radius: circle radius (m) of loiters flown by
         free-turn vehicles (default: half the target's k). keep_best_on_interrupt: on Ctrl-C,
         return the best verified plan found so far instead of raising KeyboardInterrupt.

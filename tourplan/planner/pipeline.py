@@ -12,9 +12,10 @@
    shrunk (or its loiter lengthened) and the tours are re-refined, until every target is
    satisfied; a plan that cannot be repaired raises InfeasibleError. Then disks of targets
    with a large surplus are grown while the plan stays verified and gets faster.
-The reported mission time is always the verified one. The whole run spends one budget (a
-`Stop`): with an iteration budget, no stage reads the clock, and the budget is spent as a
-ladder of such runs (`iteration_ladder`) so that a larger one never gives a worse plan.
+The reported mission time is always the verified one. No stage reads the clock: the search
+(`_trajectory`) continues its routing rung by rung and yields a verified plan at each, so an
+iteration budget runs the first rungs of any larger one, and a time limit (a `Deadline`) only
+decides where that same sequence is cut. More iterations or more time never give a worse plan.
 """
 
 from __future__ import annotations
@@ -23,9 +24,9 @@ import functools
 import logging
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
-from typing import Any, Generic, TypeVar
+from typing import Any
 
 import numpy as np
 
@@ -33,16 +34,10 @@ from ..bounds import LowerBound, lower_bound
 from ..errors import InfeasibleError
 from ..geometry import visibility_disks
 from ..mission import MAX_COORDINATE, Mission, Sensor, Target, Vehicle
-from ..routing import Routes, solve_routing
-from ..stop import Stop
+from ..routing import Routes, RoutingProblem, solve_routing
+from ..stop import Deadline, OutOfTime, Stop
 from ..tours import Plan, Tour
-from ..verification import (
-    DENSE_PAIRS,
-    Verification,
-    collected_information,
-    load_far_field_kernels,
-    verify,
-)
+from ..verification import Verification, load_far_field_kernels, verify
 from .callbacks import PlanCallbacks
 from .costs import routing_problem
 from .loiters import DiskState, assign_loiters, initial_state
@@ -57,8 +52,6 @@ __all__ = ["plan", "plan_with_confidence", "iteration_ladder"]
 
 log = logging.getLogger("tourplan")
 
-Candidate = TypeVar("Candidate")
-
 _MAX_REPAIRS = 40
 # Above this many targets only one cost factor is tried (routing is decomposed there, and
 # each variant costs a full routing run).
@@ -68,22 +61,23 @@ _SINGLE_VARIANT_ABOVE = 400
 # depends on the mission (5-7 % apart in t_f on the shipped examples), so small missions try
 # several and keep the fastest verified plan.
 _COST_SHRINKS = (1.0, 0.6, 0.3, 0.0)
-# Routing's share of the time limit; the polish gets what routing and repair leave.
-_ROUTING_SHARE = 0.65
 # The polish (an NLP over every turning point) is for missions up to this size: building the
 # program alone (CasADi, every target against every leg) took minutes at 200 targets, which
 # no time limit can afford, and at 500 targets IPOPT found nothing in 60 s.
 POLISH_MAX_TARGETS = 50
 POLISH_ITERATIONS_PER_ITERATION = 10
+# The polish begins at this rung: building its program is a fixed cost (1.2 s on a dense
+# 40-target mission) that 10 or 50 IPOPT iterations did not repay there (no gain; 200 gave
+# -2.4 %), and the routes of the first rungs are still changing.
+POLISH_FROM_RUNG = 10
 POLISH_MAX_ITERATIONS = 1500
 # Routing rounds (ruin-and-recreate; OR-Tools gets a tenth as its solution limit) per planner
 # iteration: --iterations 50 then searches about as much as the clock's first second.
 ROUTING_ITERATIONS_PER_ITERATION = 10
-_EXPECTED_VERIFICATIONS = 4  # refine-verify rounds after routing: first, repairs, growth
-# Above DENSE_PAIRS the verifier integrates the pairs near each target: at 10,000 and 100,000
-# targets it took about what this many pairs per target cost on the dense path.
-_NEAR_PAIRS_PER_TARGET = 200
-# Fleets up to this size also try every free-end vehicle left idle (`_try_idling`).
+# Missions up to this size also route afresh at every rung (`_trajectory`). On 200 dense
+# targets at 10 s the restarts' time was better spent continuing: 46.3 s without, 49.9 with.
+_RESTARTS_UP_TO = 50
+# Fleets up to this size also plan with every free-end vehicle left idle (`_idle_lanes`).
 _IDLE_TRIALS_UP_TO = 4
 
 
@@ -93,9 +87,8 @@ def plan(mission: Mission, params: PlannerParams | None = None, *,
 
     `params` (or the same fields as keyword arguments: time_limit, iterations, seed,
     loiter_radius, keep_best_on_interrupt, polish) set the search; see `PlannerParams`. The
-    time limit is the budget of the whole run: routing gets most of it, refinement,
-    verify-and-repair and the polish the rest (repairs are never cut short: a plan is only
-    returned once it verifies). Raises
+    time limit is the budget of the whole run: the search (`_trajectory`) is cut there and
+    its fastest verified plan returned (the first plan is always completed). Raises
     InfeasibleError when no repair satisfies every target. A KeyboardInterrupt propagates,
     unless keep_best_on_interrupt is set and a verified plan already exists: that plan is
     returned (its stats say interrupted).
@@ -126,252 +119,231 @@ def load_kernels() -> None:
         for mission in (Mission(targets, fleet, sensor), Mission(targets[:3], fleet, sensor)):
             warm = _plan(mission, PlannerParams(iterations=3, polish=False), PlanCallbacks())
             load_far_field_kernels(mission, warm.paths)
-            _verification_seconds(mission)  # what a clocked run probes
 
 
 def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> Plan:
-    """`plan` once its kernels are loaded: one run on the clock, or the ladder of runs that an
-    iteration budget buys (`iteration_ladder`)."""
+    """`plan` once its kernels are loaded: the fastest plan of `_trajectory`, all of it under
+    an iteration budget, up to the deadline under a time limit."""
     started = time.perf_counter()
     callbacks.on_start(len(mission.targets), len(mission.vehicles))
     callbacks.on_phase("lower bound")
     # The bound takes a fixed number of steps, the same under any load; neither it nor
     # loading the compiled kernels is charged to the search's clock.
     bound = lower_bound(mission)
-    if params.iterations is None:
-        result = _plan_once(mission, params, callbacks, bound)
-    else:
-        result = _plan_ladder(mission, params, callbacks, bound)
+    deadline = None if params.iterations is not None else Deadline(params.time_limit)
+    result = _search(mission, params, callbacks, bound, deadline)
     result = replace(result, solver=replace(result.solver, wall_s=time.perf_counter() - started))
     log.info("plan: t_f %.6g s, %.2f s", result.mission_time, result.solver.wall_s)
     callbacks.on_end(result.mission_time)
     return result
 
 
-def iteration_ladder(iterations: int) -> tuple[int, ...]:
-    """The budgets an iteration budget is spent on: 1, 2, 5, 10, 20, 50, ... up to it.
+def _search(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
+            bound: LowerBound, deadline: Deadline | None) -> Plan:
+    """The fastest plan `_trajectory` yields before it ends, before the deadline (armed by
+    the first plan: that one is always waited for), or before Ctrl-C when the params keep the
+    best on interrupt."""
+    best: Plan | None = None
+    interrupted = False
+    try:
+        for candidate in _trajectory(mission, params, callbacks, bound, deadline):
+            if best is not None and candidate.tours is best.tours:
+                best = candidate  # the same plan, its polish recorded
+            elif best is None or candidate.mission_time < best.mission_time:
+                best = candidate
+                callbacks.on_best(best.mission_time)
+            if deadline is not None:
+                deadline.arm()
+    except OutOfTime:
+        pass  # only once armed: there is a plan
+    except KeyboardInterrupt:
+        if not (params.keep_best_on_interrupt and best is not None):
+            raise
+        interrupted = True
+    assert best is not None  # _trajectory raises InfeasibleError when it finds no plan
+    return replace(best, solver=replace(best.solver, interrupted=interrupted))
 
-    Each is a whole run of the planner and the fastest verified plan is returned, so the
-    runs a budget makes are a subset of those any larger budget makes: more iterations can
-    never give a worse plan (the search of one run is not prefix-consistent: its acceptance
-    threshold and OR-Tools' solution limit follow its budget). The series is the
-    instrument-dial one, so that round budgets are rungs themselves: the largest rung is at
-    least 0.4 of the budget, and all runs together cost less than twice it."""
-    rungs: list[int] = []
+
+def iteration_ladder(iterations: int | None = None) -> Iterator[int]:
+    """The rungs of `_trajectory`: 1, 2, 5, 10, 20, 50, ... up to `iterations` (endless
+    without). The series is the instrument-dial one, so that round budgets are rungs
+    themselves and the last rung is at least 0.4 of the budget."""
     scale = 1
     while True:
         for step in (1, 2, 5):
-            if step * scale > iterations:
-                return tuple(rungs)
-            rungs.append(step * scale)
+            if iterations is not None and step * scale > iterations:
+                return
+            yield step * scale
         scale *= 10
 
 
-def _plan_ladder(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
-                 bound: LowerBound) -> Plan:
-    """The fastest verified plan over the runs of `iteration_ladder(params.iterations)`."""
-    fastest: _Fastest[Plan] = _Fastest(lambda plan: plan.mission_time,
-                                       params.keep_best_on_interrupt)
-    memo = _Memo()
-    for rung in iteration_ladder(params.iterations or 1):
-        record = _BestOnly(callbacks, f"{rung} of {params.iterations} iterations: ",
-                           fastest.record)
-        candidate = fastest.attempt(lambda rung=rung, record=record: _plan_once(
-            mission, replace(params, iterations=rung), record, bound, memo))
-        if candidate is not None:
-            candidate = replace(candidate, solver=replace(candidate.solver, params=params,
-                                                          rung=rung))
-            fastest.offer(candidate)
-        if candidate is not None and candidate.solver.interrupted:
-            fastest.interrupted = True  # that run returned its best on Ctrl-C
-        if fastest.interrupted:
-            break
-    best = fastest.result()
-    if fastest.interrupted:
-        return replace(best, solver=replace(best.solver, interrupted=True))
-    return best
+@dataclass
+class _Lane:
+    """One routing search that `_trajectory` continues from rung to rung: the fleet it routes
+    (`idle`: the vehicle an idle trial leaves at its start), its cost factor, and its routes
+    so far."""
 
+    mission: Mission
+    shrink: float
+    initial: DiskState
+    pass_radii: np.ndarray
+    idle: Vehicle | None = None
+    routes: Routes | None = None
+    problem: RoutingProblem = field(init=False)
 
-class _Fastest(Generic[Candidate]):
-    """The fastest of a run's candidates (routing variants, ladder rungs): an infeasible one
-    is remembered (raised when no candidate succeeds), and Ctrl-C ends the search with the
-    best so far when `keep_on_interrupt` and there is one."""
-
-    def __init__(self, time_of: Callable[[Candidate], float], keep_on_interrupt: bool) -> None:
-        self.time_of, self.keep_on_interrupt = time_of, keep_on_interrupt
-        self.best: Candidate | None = None
-        self.failure: InfeasibleError | None = None
-        self.interrupted = False
+    def __post_init__(self) -> None:
+        self.problem = routing_problem(self.mission, self.initial.radii, self.shrink,
+                                       self.initial.loiter_sweep * self.initial.loiter_radius)
 
     @property
-    def record(self) -> float:
-        return math.inf if self.best is None else self.time_of(self.best)
-
-    def attempt(self, make: Callable[[], Candidate]) -> Candidate | None:
-        """make(), or None when it is infeasible or interrupted (see the class)."""
-        try:
-            return make()
-        except InfeasibleError as error:
-            self.failure = error
-        except KeyboardInterrupt:
-            if not (self.keep_on_interrupt and self.best is not None):
-                raise
-            self.interrupted = True
-        return None
-
-    def offer(self, candidate: Candidate) -> bool:
-        """Keep `candidate` if it is the fastest so far; True when it is."""
-        if self.best is not None and self.time_of(candidate) >= self.record:
-            return False
-        self.best = candidate
-        return True
-
-    def result(self) -> Candidate:
-        """The fastest candidate; the last infeasibility when there is none."""
-        if self.best is None:
-            assert self.failure is not None
-            raise self.failure
-        return self.best
+    def settled(self) -> bool:
+        """Whether continuing cannot change its routes (they are exact)."""
+        return self.routes is not None and self.routes.stats.solver in ("exact", "none")
 
 
-class _BestOnly(PlanCallbacks):
-    """One rung's view of the caller's hooks: phases named with the rung, a best only when
-    it beats every earlier rung's, and no start or end of its own."""
+def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
+                bound: LowerBound, deadline: Deadline | None) -> Iterator[Plan]:
+    """Verified plans in the order one deterministic search finds them.
 
-    def __init__(self, callbacks: PlanCallbacks, prefix: str, record: float) -> None:
-        self.callbacks, self.prefix, self.record = callbacks, prefix, record
+    The search is a set of routing lanes (one per cost factor; after the first rung, one per
+    free-end vehicle left idle, see `_idle_lanes`), each continued rung by rung: a rung of
+    `iteration_ladder` is the iterations every lane has spent by its end. Up to
+    _RESTARTS_UP_TO targets each rung also routes every cost factor afresh on its
+    budget (the routes are a proxy of the verified cost, and a search that converges
+    further on it can end slower: restarts keep finding other routes). After each rung every
+    lane's routes are refined, verified and repaired (once per distinct routing, `_Memo`),
+    and from POLISH_FROM_RUNG on the fastest routed plan so far is polished.
 
-    def on_phase(self, phase: str) -> None:
-        self.callbacks.on_phase(self.prefix + phase)
-
-    def on_best(self, mission_time: float) -> None:
-        if mission_time < self.record:
-            self.record = mission_time
-            self.callbacks.on_best(mission_time)
-
-
-@dataclass
-class _Memo:
-    """What the runs of one ladder share. Under an iteration budget no stage reads the clock,
-    so refining and repairing a routing result, and polishing a plan, are functions of their
-    inputs: a rung that routes as an earlier one did reuses that work, and a polish that its
-    budget did not cut short (`PolishResult.budget_limited`) is what any larger one gives."""
-
-    variants: dict[tuple, _Variant] = field(default_factory=dict)
-    polishes: dict[tuple, PolishResult] = field(default_factory=dict)
-
-
-def _plan_once(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
-               bound: LowerBound, memo: _Memo | None = None) -> Plan:
-    """One run of the planner on `params`' budget (the stages in the module docstring)."""
-    started = time.perf_counter()
-    stop = params.stop()
+    Nothing here reads the clock: an iteration budget's plans are the first ones of any
+    larger budget, and a time limit only decides where the same sequence is cut, so more of
+    either never gives a worse plan.
+    It ends early once no lane can change and the polish has converged; it raises
+    InfeasibleError when the first rung gives no plan."""
     callbacks.on_phase("visibility disks")
     disks = visibility_disks(mission)
     initial = initial_state(mission, disks.radii, params.loiter_radius)
     shrinks = _COST_SHRINKS if len(mission.targets) <= _SINGLE_VARIANT_ABOVE else (0.6,)
-    # Routing gets what the refine-verify-repair rounds that follow are not expected to need
-    # (a verification's cost is measured on a sample first); an iteration budget gives every
-    # variant the same count and reads no clock.
-    rounds_after = (_EXPECTED_VERIFICATIONS * _verification_seconds(mission)
-                    if stop.clocked else 0.0)
-    routing_seconds = max(0.2 * params.time_limit,
-                          _ROUTING_SHARE * params.time_limit - len(shrinks) * rounds_after)
-    fastest: _Fastest[_Variant] = _Fastest(lambda variant: variant.result.mission_time,
-                                           params.keep_best_on_interrupt)
-    number = 0
-    for number, shrink in enumerate(shrinks, 1):
-        each = routing_seconds / len(shrinks)
-        if fastest.best is not None and stop.remaining_seconds() < each + rounds_after:
-            number -= 1
-            break  # no time for another variant
-        callbacks.on_phase(f"routing and repairing, variant {number}/{len(shrinks)}")
-        routing_stop = _routing_stop(stop, params, each)
-        variant = fastest.attempt(lambda shrink=shrink, routing_stop=routing_stop: _plan_variant(
-            mission, initial, disks.radii, shrink, routing_stop, stop, params, memo))
-        if fastest.interrupted:
-            break
-        if variant is not None and fastest.offer(variant):
-            callbacks.on_best(variant.result.mission_time)
-    best = fastest.result()
-    interrupted = fastest.interrupted
-    if not interrupted:
-        best, number = _try_idling(mission, best, routing_seconds / len(shrinks), rounds_after,
-                                   stop, params, callbacks, number, memo)
-    if not _within_range(best.tours):
-        raise InfeasibleError(
-            f"the paths leave the accepted range of +-{MAX_COORDINATE:g} m (turns or loiters "
-            "near its edge): move the mission's origin closer to it")
-    result = Plan(mission, tuple(best.tours), best.result, clusters=disks.clusters,
-                  disk_radii=best.state.radii.copy(), bound=bound)
-    polished = None
-    if params.polish and not interrupted and len(mission.targets) <= POLISH_MAX_TARGETS:
-        callbacks.on_phase("polishing on the information yields")
-        try:
-            polished = _polished(mission, result, _polish_stop(stop, params), memo)
-        except KeyboardInterrupt:
-            if not params.keep_best_on_interrupt:
-                raise
-            interrupted = True
-        else:
-            if _within_range(polished.plan.tours):
-                result = polished.plan
-            if polished.accepted:
-                callbacks.on_best(result.mission_time)
-    wall = time.perf_counter() - started
-    stats = PlannerStats(params=params, cost_shrink=best.shrink, variants=number,
-                         routing=best.routing, repairs=best.repairs,
-                         growth_rounds=best.grown,
-                         stage=("polish" if polished and polished.accepted
-                                and result is polished.plan else "refine-and-repair"),
-                         interrupted=interrupted, wall_s=wall,
-                         polish=None if polished is None else polished.stats())
-    log.info("plan run: t_f %.6g s after %d repairs, %.2f s", result.mission_time,
-             best.repairs, wall)
-    return replace(result, solver=stats)
+    lanes = [_Lane(mission, shrink, initial, disks.radii) for shrink in shrinks]
+    memo = _Memo()
+    polishing = params.polish and len(mission.targets) <= POLISH_MAX_TARGETS
+    routed: tuple[Plan, _Lane] | None = None  # the fastest plan before any polish
+    failure: InfeasibleError | None = None
+    spent = 0
+    for rung in iteration_ladder(params.iterations):
+        stop = Stop(iterations=rung, deadline=deadline)
+        restarts = ([] if rung == 1 or len(mission.targets) > _RESTARTS_UP_TO
+                    else [_Lane(mission, shrink, initial, disks.radii) for shrink in shrinks])
+        for number, lane in enumerate(lanes + restarts, 1):
+            callbacks.on_phase(f"{_iterations(rung)}: routing and repairing, variant "
+                               f"{number}/{len(lanes) + len(restarts)}"
+                               + ("" if lane.idle is None else f" (without {lane.idle.id})"))
+            if not lane.settled:
+                # A lane's budget is the rung: what it has spent so far, and this segment.
+                segment = rung if lane.routes is None else rung - spent
+                routing_stop = Stop(iterations=ROUTING_ITERATIONS_PER_ITERATION * segment,
+                                    deadline=deadline)
+                # A seed of its own for each rung (tuples of ints hash the same in every
+                # process), so that a continued search does not repeat its last moves.
+                lane.routes = solve_routing(lane.problem, stop=routing_stop,
+                                            seed=hash((params.seed, rung)), start=lane.routes)
+            try:
+                variant = _routed_plan(mission, lane, stop, params, memo)
+            except InfeasibleError as error:
+                failure = error
+                continue
+            candidate = Plan(mission, tuple(variant.tours), variant.result,
+                             clusters=disks.clusters, disk_radii=variant.state.radii.copy(),
+                             bound=bound, solver=_stats(params, rung,
+                                                        len(lanes) + len(restarts), variant))
+            if routed is None or candidate.mission_time < routed[0].mission_time:
+                routed = (candidate, lane)
+            yield candidate
+        if routed is None:
+            assert failure is not None
+            raise failure
+        if rung == 1:
+            lanes += _idle_lanes(mission, routed[1].shrink, params)
+        spent = rung
+        polished = None
+        if polishing and rung >= POLISH_FROM_RUNG:
+            callbacks.on_phase(f"{_iterations(rung)}: polishing on the information yields")
+            polished = _polished(mission, routed[0], _polish_stop(stop, rung), memo)
+            if polished.accepted and _within_range(polished.plan.tours):
+                yield replace(polished.plan, solver=replace(
+                    routed[0].solver, stage="polish", polish=polished.stats()))
+            else:  # the same plan, with the record of what the polish did
+                yield replace(routed[0], solver=replace(routed[0].solver,
+                                                        polish=polished.stats()))
+        if all(lane.settled for lane in lanes) and (
+                not polishing or (polished is not None and not polished.budget_limited)):
+            return
 
 
-def _try_idling(mission: Mission, best: _Variant, seconds: float, rounds_after: float,
-                stop: Stop, params: PlannerParams, callbacks: PlanCallbacks,
-                number: int, memo: _Memo | None) -> tuple[_Variant, int]:
-    """Replan with each free-end vehicle left at its start, and keep what is faster.
+def _idle_lanes(mission: Mission, shrink: float, params: PlannerParams) -> list[_Lane]:
+    """A lane for each free-end vehicle left at its start, routed at `shrink`.
 
     Routing and refinement see a proxy of the true cost; with a slow or turn-limited vehicle
     in the fleet they can give it work that makes the mission slower than the same fleet
-    without it. A fleet of a few vehicles therefore also tries each one idle (its tour is its
-    start; the plan is verified on the whole fleet), so that an extra vehicle cannot make the
-    reported plan slower than the best one found without it."""
+    without it. A fleet of a few vehicles therefore also plans without each one (its tour is
+    its start; the plan is verified on the whole fleet), so that an extra vehicle cannot make
+    the reported plan slower than the best one found without it."""
     fleet = mission.vehicles
     if not 2 <= len(fleet) <= _IDLE_TRIALS_UP_TO or len(mission.targets) > _SINGLE_VARIANT_ABOVE:
-        return best, number
+        return []
+    lanes = []
     for idle in (v for v in fleet if v.end is None):
-        if stop.clocked and stop.remaining_seconds() < seconds + rounds_after:
-            break
-        number += 1
-        callbacks.on_phase(f"routing and repairing, variant {number} (without {idle.id})")
         rest = mission.replace(vehicles=tuple(v for v in fleet if v is not idle))
         pass_radii = visibility_disks(rest).radii
-        routing_stop = _routing_stop(stop, params, seconds)
-        try:
-            variant = _plan_variant(rest, initial_state(rest, pass_radii, params.loiter_radius),
-                                    pass_radii, best.shrink, routing_stop, stop, params, memo)
-        except InfeasibleError:
-            continue
-        if variant.result.mission_time < best.result.mission_time:
-            tours = sorted([*variant.tours, Tour(idle.id, np.array([idle.start]))],
+        lanes.append(_Lane(rest, shrink, initial_state(rest, pass_radii, params.loiter_radius),
+                           pass_radii, idle))
+    return lanes
+
+
+def _routed_plan(mission: Mission, lane: _Lane, stop: Stop, params: PlannerParams,
+                 memo: _Memo) -> _Variant:
+    """The lane's routes refined, verified and repaired into a plan of the whole mission
+    (with the idle vehicle at its start); InfeasibleError when that fails or leaves the
+    accepted coordinates."""
+    assert lane.routes is not None
+    key = (tuple(v.id for v in lane.mission.vehicles), lane.shrink, lane.routes.orders)
+    if key in memo.variants:
+        variant = replace(memo.variants[key], routing=lane.routes.stats)
+    else:
+        variant = _carried_through(lane.mission, lane.initial.copy(), lane.pass_radii,
+                                   lane.shrink, lane.routes, stop, params)
+        if lane.idle is not None:
+            tours = sorted([*variant.tours, Tour(lane.idle.id, np.array([lane.idle.start]))],
                            key=lambda tour: mission.vehicle_index[tour.vehicle_id])
-            best = replace(variant, tours=tours,
-                           result=verify(mission, {t.vehicle_id: t.points for t in tours}))
-            callbacks.on_best(best.result.mission_time)
-    return best, number
+            variant = replace(variant, tours=tours, result=verify(
+                mission, {t.vehicle_id: t.points for t in tours}))
+        memo.variants[key] = variant
+    if not _within_range(variant.tours):
+        raise InfeasibleError(
+            f"the paths leave the accepted range of +-{MAX_COORDINATE:g} m (turns or loiters "
+            "near its edge): move the mission's origin closer to it")
+    return variant
 
 
-def _routing_stop(stop: Stop, params: PlannerParams, seconds: float) -> Stop:
-    """One variant's routing budget: `seconds` of what is left of the clock, or under an
-    iteration budget ROUTING_ITERATIONS_PER_ITERATION rounds per planner iteration."""
-    if stop.clocked:
-        return Stop(seconds=max(1e-3, min(seconds, stop.remaining_seconds())))
-    return Stop(iterations=ROUTING_ITERATIONS_PER_ITERATION * params.iterations)
+def _iterations(rung: int) -> str:
+    return f"{rung} iteration" + ("" if rung == 1 else "s")
+
+
+def _stats(params: PlannerParams, rung: int, lanes: int, variant: _Variant) -> PlannerStats:
+    return PlannerStats(params=params, cost_shrink=variant.shrink, variants=lanes,
+                        routing=variant.routing, repairs=variant.repairs,
+                        growth_rounds=variant.grown, stage="refine-and-repair", wall_s=0.0,
+                        rung=rung)
+
+
+@dataclass
+class _Memo:
+    """What the rungs of one trajectory share. No stage reads the clock, so refining and
+    repairing a routing result, and polishing a plan, are functions of their inputs: a lane
+    that routes as before reuses that work, and a polish that its budget did not cut short
+    (`PolishResult.budget_limited`) is what any larger one gives."""
+
+    variants: dict[tuple, _Variant] = field(default_factory=dict)
+    polishes: dict[tuple, PolishResult] = field(default_factory=dict)
 
 
 def _within_range(tours: list[Tour] | tuple[Tour, ...]) -> bool:
@@ -380,28 +352,24 @@ def _within_range(tours: list[Tour] | tuple[Tour, ...]) -> bool:
     return all(np.abs(tour.points).max() <= MAX_COORDINATE for tour in tours)
 
 
-def _polish_stop(stop: Stop, params: PlannerParams) -> Stop:
-    """The polish's budget: what is left of the clock, or IPOPT iterations in proportion to
-    the run's iteration budget (POLISH_ITERATIONS_PER_ITERATION each, at most
-    POLISH_MAX_ITERATIONS), so that a fixed budget stays a fixed amount of work."""
-    if stop.clocked:
-        return Stop(seconds=max(1e-3, stop.remaining_seconds()))
-    assert params.iterations is not None
-    return Stop(iterations=min(POLISH_MAX_ITERATIONS,
-                               POLISH_ITERATIONS_PER_ITERATION * params.iterations))
+def _polish_stop(stop: Stop, rung: int) -> Stop:
+    """The polish's budget at a rung: IPOPT iterations in proportion to it
+    (POLISH_ITERATIONS_PER_ITERATION each, at most POLISH_MAX_ITERATIONS), so that a rung
+    stays a fixed amount of work; cut only by the run's deadline."""
+    return Stop(iterations=min(POLISH_MAX_ITERATIONS, POLISH_ITERATIONS_PER_ITERATION * rung),
+                deadline=stop.deadline)
 
 
-def _polished(mission: Mission, result: Plan, stop: Stop, memo: _Memo | None) -> PolishResult:
+def _polished(mission: Mission, result: Plan, stop: Stop, memo: _Memo) -> PolishResult:
     """`polish`, or an earlier rung's polish of the same plan where that one is what this
     budget would give (see `_Memo`)."""
     key = (tuple((tour.vehicle_id, tour.points.tobytes()) for tour in result.tours),
            np.asarray(result.disk_radii).tobytes())
-    known = None if memo is None else memo.polishes.get(key)
+    known = memo.polishes.get(key)
     if known is not None and not known.budget_limited:
         return known
     polished = polish(mission, result, stop=stop)
-    if memo is not None:
-        memo.polishes[key] = polished
+    memo.polishes[key] = polished
     return polished
 
 
@@ -434,29 +402,11 @@ class _Variant:
     grown: int
 
 
-def _plan_variant(mission: Mission, initial: DiskState, pass_radii: np.ndarray, shrink: float,
-                  routing_stop: Stop, stop: Stop, params: PlannerParams,
-                  memo: _Memo | None = None) -> _Variant:
-    """Route on costs with the disks shrunk by `shrink`, then refine, verify, repair, and grow
-    surplus disks while the run's budget allows (repairs always run to a verified plan)."""
-    state = initial.copy()
-    problem = routing_problem(mission, state.radii, shrink,
-                              state.loiter_sweep * state.loiter_radius)
-    routes = solve_routing(problem, stop=routing_stop, seed=params.seed)
-    key = (tuple(v.id for v in mission.vehicles), shrink, routes.orders)
-    if memo is not None and key in memo.variants:
-        return replace(memo.variants[key], routing=routes.stats)
-    variant = _carried_through(mission, state, pass_radii, shrink, routes, stop, params)
-    if memo is not None:
-        memo.variants[key] = variant
-    return variant
-
-
 def _carried_through(mission: Mission, state: DiskState, pass_radii: np.ndarray,
                      shrink: float, routes: Routes, stop: Stop, params: PlannerParams
                      ) -> _Variant:
-    """A routing result refined, verified, repaired and grown (`_plan_variant`'s work after
-    routing)."""
+    """A routing result refined, verified, repaired and grown (repairs always run to a
+    verified plan, or to InfeasibleError; each is a checkpoint of the run's deadline)."""
     orders = [list(o) for o in routes.orders]
     assign_loiters(mission, orders, state, params.loiter_radius)
     order_for_turning(mission, orders, state, stop)
@@ -469,27 +419,9 @@ def _carried_through(mission: Mission, state: DiskState, pass_radii: np.ndarray,
             raise InfeasibleError(
                 f"could not satisfy target(s) {', '.join(short[:5])} after {repairs} repairs "
                 f"(collected/required {result.ratios[~result.satisfied].min():.4g})")
+        stop.checkpoint()
         repair(mission, state, result, pass_radii)
         tours, result = refine_and_verify(mission, orders, state)
         repairs += 1
     tours, result, grown = grow_surplus(mission, orders, state, tours, result, stop)
     return _Variant(shrink, tours, result, state, routes.stats, repairs, grown)
-
-
-def _verification_seconds(mission: Mission) -> float:
-    """Seconds one verification of a plan is expected to take, measured on a sample: its
-    cost grows with the segment-target pairs it integrates, every pair (targets x about
-    targets + vehicles segments) up to DENSE_PAIRS, then those near each target (measured:
-    about _NEAR_PAIRS_PER_TARGET)."""
-    sample = mission.positions[: min(len(mission.targets), 200)]
-    path = np.vstack([mission.vehicles[0].start, sample])
-    k = mission.visibility[: len(sample)]
-    collected_information(mission.sensor, path[:2], 1.0, sample[:1], k[:1])  # load compiled code
-    begun = time.perf_counter()
-    collected_information(mission.sensor, path, 1.0, sample, k)
-    per_pair = (time.perf_counter() - begun) / max(1, len(sample) * (len(path) - 1))
-    n = len(mission.targets)
-    pairs = n * (n + len(mission.vehicles))
-    if pairs > DENSE_PAIRS:
-        pairs = DENSE_PAIRS + _NEAR_PAIRS_PER_TARGET * n
-    return per_pair * pairs

@@ -37,7 +37,7 @@ from ..geometry import circle_arc, loiter_runs, pass_radii, path_length, tour_pa
 from ..mission import Mission
 from ..nlp import ca, regularisation, straight_information
 from ..sensing import segment_integrals
-from ..stop import Stop
+from ..stop import OutOfTime, Stop
 from ..tours import Plan, Tour, make_plan
 from ..verification import collected_information
 
@@ -166,14 +166,16 @@ def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
     overhead = program.overhead(x, verified.path_lengths)
     for _ in range(_SOLVES):
         allowed = stop.grant(min(_SOLVE_ITERATIONS, stop.remaining_iterations()))
-        seconds = stop.remaining_seconds()
-        if allowed == 0 or seconds <= 0:
+        seconds = stop.wall_limit()
+        if allowed == 0 or (seconds is not None and seconds <= 0):
             break
         try:
             x, status, used = program.solve(start, correction, overhead, max_iter=allowed,
-                                            max_wall_time=seconds if stop.clocked else None)
+                                            max_wall_time=seconds)
         except RuntimeError as error:  # IPOPT could not even start: keep what we have
             return best, f"error: {error}", iterations, solves
+        if stop.deadline is not None and status == "Maximum_WallTime_Exceeded":
+            raise OutOfTime  # a solve that a deadline cut short is abandoned, not used
         iterations += used
         solves += 1
         candidate = make_plan(mission, program.tours(x, plan.tours))
@@ -330,6 +332,8 @@ class _Program:
                 length = length + leg_length
                 if stop is not None and stop.clocked and stop.remaining_seconds() <= 0:
                     raise _OutOfTime
+                if stop is not None:
+                    stop.checkpoint()
                 near = self._pairs(warm[leg][1], warm[leg + 1][0], reach, vehicle.gain, n)
                 if len(near):
                     gathered = straight_information(mission.sensor, a[0], a[1], dx, dy,

@@ -45,11 +45,11 @@ def grow_surplus(mission: Mission, orders: list[list[int]], state: DiskState, to
                  result: Verification, stop: Stop, rounds: int = 3
                  ) -> tuple[list[Tour], Verification, int]:
     """Grow the disks of targets that collect much more than needed (neighbours' passes add
-    up); keep a round only if the plan still verifies and its mission time falls."""
+    up); keep a round only if the plan still verifies and its mission time falls. Each round
+    is a checkpoint of `stop`'s deadline."""
     accepted = 0
     for _ in range(rounds):
-        if stop.remaining_seconds() <= 0:
-            break
+        stop.checkpoint()
         surplus = (result.ratios > 1.15) & (state.loiter_sweep == 0)
         if not surplus.any():
             break

@@ -17,8 +17,8 @@ class PlannerStats:
     cost_shrink: the close-enough cost factor of the winning routing variant; variants: how
     many were tried; routing: the winner's routing statistics; repairs / growth_rounds: the
     verify-and-repair rounds that shrank short disks and grew surplus ones; stage: which stage
-    produced the returned plan; rung: under an iteration budget, the budget of the ladder run
-    that produced it (see `iteration_ladder`); interrupted: Ctrl-C ended the run early (keep-best);
+    produced the returned plan; rung: the rung of the search that produced it (see
+    `iteration_ladder`); interrupted: Ctrl-C ended the run early (keep-best);
     confidence: the `--confidence` it was planned for, if any; polish: what the polish on the
     information yields did (accepted, status, t_f before and after, IPOPT iterations);
     wall_s: the whole run.

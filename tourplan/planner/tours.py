@@ -84,7 +84,7 @@ def order_for_turning(mission: Mission, orders: list[list[int]], state: DiskStat
     four poorly visible targets around the start with a 5 m radius, 42.4 s against 29.3 s).
     So the reversed route is tried, and on routes of up to TURN_AWARE_MAX targets every
     segment reversal (2-opt on Dubins lengths, the best move each round), while one shortens
-    the refined tour and the run's clock (if it has one) allows."""
+    the refined tour (each round a checkpoint of the run's deadline)."""
     for v, vehicle in enumerate(mission.vehicles):
         order = orders[v]
         if vehicle.turn_radius <= 0 or len(order) < 2:
@@ -97,7 +97,8 @@ def order_for_turning(mission: Mission, orders: list[list[int]], state: DiskStat
         size = len(order)
         spans = ([(i, j) for i in range(size - 1) for j in range(i + 1, size)]
                  if size <= TURN_AWARE_MAX else [(0, size - 1)])
-        while stop.remaining_seconds() > 0:
+        while True:
+            stop.checkpoint()
             moves = [order[:i] + order[i:j + 1][::-1] + order[j + 1:] for i, j in spans]
             lengths = [length(candidate) for candidate in moves]
             shortest = int(np.argmin(lengths))

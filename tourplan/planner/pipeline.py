@@ -77,6 +77,12 @@ ROUTING_ITERATIONS_PER_ITERATION = 10
 # Missions up to this size also route afresh at every rung (`_trajectory`). On 200 dense
 # targets at 10 s the restarts' time was better spent continuing: 46.3 s without, 49.9 with.
 _RESTARTS_UP_TO = 50
+# Above it, from this rung on, a cost factor's lane more than _RACE_MARGIN slower than the
+# fastest plan is no longer continued, and the lanes left get its time. On 200 dense targets
+# at 10 s (3 missions x 3 seeds): mean t_f 45.66 s raced, 46.89 s not; on 30 targets racing
+# lost a lane that found a plan 5 % faster later, hence only where restarts are off.
+_RACE_FROM_RUNG = 5
+_RACE_MARGIN = 0.03
 # Fleets up to this size also plan with every free-end vehicle left idle (`_idle_lanes`).
 _IDLE_TRIALS_UP_TO = 4
 
@@ -190,6 +196,8 @@ class _Lane:
     idle: Vehicle | None = None
     routes: Routes | None = None
     problem: RoutingProblem = field(init=False)
+    latest: float = math.inf  # t_f of its plan at the last rung
+    retired: bool = False  # no longer continued (`_retire_slow_lanes`)
 
     def __post_init__(self) -> None:
         self.problem = routing_problem(self.mission, self.initial.radii, self.shrink,
@@ -208,11 +216,12 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
     The search is a set of routing lanes (one per cost factor; after the first rung, one per
     free-end vehicle left idle, see `_idle_lanes`), each continued rung by rung: a rung of
     `iteration_ladder` is the iterations every lane has spent by its end. Up to
-    _RESTARTS_UP_TO targets each rung also routes every cost factor afresh on its
-    budget (the routes are a proxy of the verified cost, and a search that converges
-    further on it can end slower: restarts keep finding other routes). After each rung every
-    lane's routes are refined, verified and repaired (once per distinct routing, `_Memo`),
-    and from POLISH_FROM_RUNG on the fastest routed plan so far is polished.
+    _RESTARTS_UP_TO targets each rung also routes every cost factor afresh on its budget
+    (the routes are a proxy of the verified cost, and a search that converges further on it
+    can end slower: restarts keep finding other routes); above, slow lanes are retired
+    instead (`_retire_slow_lanes`). After each rung every lane's routes are refined,
+    verified and repaired (once per distinct routing, `_Memo`), and from POLISH_FROM_RUNG on
+    the fastest routed plan so far is polished.
 
     Nothing here reads the clock: an iteration budget's plans are the first ones of any
     larger budget, and a time limit only decides where the same sequence is cut, so more of
@@ -237,7 +246,7 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
             callbacks.on_phase(f"{_iterations(rung)}: routing and repairing, variant "
                                f"{number}/{len(lanes) + len(restarts)}"
                                + ("" if lane.idle is None else f" (without {lane.idle.id})"))
-            if not lane.settled:
+            if not (lane.settled or lane.retired):
                 # A lane's budget is the rung: what it has spent so far, and this segment.
                 segment = rung if lane.routes is None else rung - spent
                 routing_stop = Stop(iterations=ROUTING_ITERATIONS_PER_ITERATION * segment,
@@ -257,10 +266,13 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
                                                         len(lanes) + len(restarts), variant))
             if routed is None or candidate.mission_time < routed[0].mission_time:
                 routed = (candidate, lane)
+            lane.latest = candidate.mission_time
             yield candidate
         if routed is None:
             assert failure is not None
             raise failure
+        if len(mission.targets) > _RESTARTS_UP_TO and rung >= _RACE_FROM_RUNG:
+            _retire_slow_lanes(lanes, routed[0].mission_time)
         if rung == 1:
             lanes += _idle_lanes(mission, routed[1].shrink, params)
         spent = rung
@@ -274,9 +286,18 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
             else:  # the same plan, with the record of what the polish did
                 yield replace(routed[0], solver=replace(routed[0].solver,
                                                         polish=polished.stats()))
-        if all(lane.settled for lane in lanes) and (
+        if all(lane.settled or lane.retired for lane in lanes) and (
                 not polishing or (polished is not None and not polished.budget_limited)):
             return
+
+
+def _retire_slow_lanes(lanes: list[_Lane], fastest: float) -> None:
+    """Stop continuing the cost-factor lanes whose last plan is more than _RACE_MARGIN slower
+    than `fastest` (a rule on the plans found, never on the clock: the trajectory stays
+    fixed). Idle trials are kept: they guard the plan against a vehicle that slows it."""
+    for lane in lanes:
+        if lane.idle is None and lane.latest > fastest * (1 + _RACE_MARGIN):
+            lane.retired = True
 
 
 def _idle_lanes(mission: Mission, shrink: float, params: PlannerParams) -> list[_Lane]:

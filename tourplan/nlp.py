@@ -13,9 +13,10 @@ import numpy as np
 
 from .geometry import pass_radii
 from .mission import Mission, Sensor
+from .stop import Stop
 
 __all__ = ["ca", "REGULARISATION", "regularisation", "sinc", "rate", "straight_information",
-           "arc_information"]
+           "arc_information", "StopCallback"]
 
 # eps_j / min(k_j, pass radius_j): the smoothing of the rate's r -> 0 singularity. A pass at
 # the pass radius then collects 1.5 eps^2/d^2 = 1.5e-4 less than the exact model says.
@@ -102,3 +103,36 @@ def arc_information(sensor: Sensor, x0: ca.SX, y0: ca.SX, heading: ca.SX, turn: 
         py = y0 + chord * ca.sin(heading + turn * t / 2)
         total = total + w * rate(sensor, px, py, targets, k, eps2)
     return leg * total
+
+
+class StopCallback(ca.Callback):
+    """IPOPT's iteration callback (the `iteration_callback` option of an nlpsol of `nlp`):
+    asks IPOPT to stop (User_Requested_Stop) once the `stop` it holds is out of time (its
+    clock spent or its deadline passed), so that a time limit holds inside a solve, not only
+    between solves. Holding no stop, it never asks."""
+
+    def __init__(self, nlp: dict) -> None:
+        ca.Callback.__init__(self)
+        nx, ng, n_p = (nlp[name].numel() for name in ("x", "g", "p"))
+        self.sizes = {"f": 1, "x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "p": n_p,
+                      "lam_p": n_p}
+        self.stop: Stop | None = None
+        self.construct("stop", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "stop"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.sizes[ca.nlpsol_out(i)], 1)
+
+    def eval(self, arg: list) -> list[int]:
+        return [int(self.stop is not None and self.stop.out_of_time())]

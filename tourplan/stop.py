@@ -47,9 +47,14 @@ class Deadline:
         """Seconds to the deadline (infinite until armed)."""
         return max(0.0, self._at - self._clock()) if self.armed else math.inf
 
+    @property
+    def passed(self) -> bool:
+        """Whether it is armed and its time has come."""
+        return self.armed and self._clock() >= self._at
+
     def check(self) -> None:
         """Raise OutOfTime when armed and passed."""
-        if self.armed and self._clock() >= self._at:
+        if self.passed:
             raise OutOfTime
 
 
@@ -101,6 +106,12 @@ class Stop:
         """Raise OutOfTime when this budget's deadline has passed (see `Deadline`)."""
         if self.deadline is not None:
             self.deadline.check()
+
+    def out_of_time(self) -> bool:
+        """Whether the clock is spent or the deadline has passed (neither is read when the
+        budget has none)."""
+        return (self._ends_at is not None and self._clock() >= self._ends_at) or (
+            self.deadline is not None and self.deadline.passed)
 
     def wall_limit(self) -> float | None:
         """Seconds a solver called now may run (its clock or its deadline, whichever comes

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..geometry import CHORD_TOLERANCE, path_length
 from ..mission import Mission, Vehicle
-from ..nlp import arc_information, ca, sinc, straight_information
+from ..nlp import StopCallback, arc_information, ca, sinc, straight_information
 from ..stop import Stop
 from .model import radii, regularisation, scaling
 from .starts import IDLE_WEIGHT, place_nodes
@@ -114,35 +114,6 @@ class _Block:
     bends: ca.MX
     contribution: ca.MX
     information: ca.MX  # per target, nats, at the vehicle's end
-
-
-class _Deadline(ca.Callback):
-    """IPOPT's iteration callback: asks to stop (User_Requested_Stop) once `stop`'s clock is
-    spent, so that a run's time limit holds inside a solve, not only between solves."""
-
-    def __init__(self, sizes: dict[str, int]) -> None:
-        ca.Callback.__init__(self)
-        self.sizes = sizes
-        self.stop: Stop | None = None
-        self.construct("deadline", {})
-
-    def get_n_in(self) -> int:
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self) -> int:
-        return 1
-
-    def get_name_in(self, i: int) -> str:
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i: int) -> str:
-        return "stop"
-
-    def get_sparsity_in(self, i: int) -> ca.Sparsity:
-        return ca.Sparsity.dense(self.sizes[ca.nlpsol_out(i)], 1)
-
-    def eval(self, arg: list) -> list[int]:
-        return [int(self.stop is not None and self.stop.remaining_seconds() <= 0)]
 
 
 class Transcription:
@@ -258,9 +229,7 @@ class Transcription:
             options["ipopt.max_wall_time"] = float(solve_time_limit)
         self._nlp = {"x": x, "f": objective, "g": ca.vertcat(*builder.constraints),
                      "p": ca.vertcat(factors, smoothing, eps2)}
-        nx, ng, n_p = (self._nlp[name].numel() for name in ("x", "g", "p"))
-        self._deadline = _Deadline({"f": 1, "x": nx, "lam_x": nx, "g": ng, "lam_g": ng,
-                                    "p": n_p, "lam_p": n_p})
+        self._deadline = StopCallback(self._nlp)
         self._options = {**options, "iteration_callback": self._deadline}
         self._solvers: dict[tuple[bool, bool], ca.Function] = {}
 

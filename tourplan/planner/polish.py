@@ -35,9 +35,9 @@ import numpy as np
 
 from ..geometry import circle_arc, loiter_runs, pass_radii, path_length, tour_path
 from ..mission import Mission
-from ..nlp import ca, regularisation, straight_information
+from ..nlp import StopCallback, ca, regularisation, straight_information
 from ..sensing import segment_integrals
-from ..stop import OutOfTime, Stop
+from ..stop import Stop
 from ..tours import Plan, Tour, make_plan
 from ..verification import collected_information
 
@@ -166,16 +166,16 @@ def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
     overhead = program.overhead(x, verified.path_lengths)
     for _ in range(_SOLVES):
         allowed = stop.grant(min(_SOLVE_ITERATIONS, stop.remaining_iterations()))
-        seconds = stop.wall_limit()
-        if allowed == 0 or (seconds is not None and seconds <= 0):
+        seconds = stop.remaining_seconds()
+        if allowed == 0 or seconds <= 0:
             break
         try:
             x, status, used = program.solve(start, correction, overhead, max_iter=allowed,
-                                            max_wall_time=seconds)
+                                            max_wall_time=seconds if stop.clocked else None,
+                                            stop=stop)
         except RuntimeError as error:  # IPOPT could not even start: keep what we have
             return best, f"error: {error}", iterations, solves
-        if stop.deadline is not None and status == "Maximum_WallTime_Exceeded":
-            raise OutOfTime  # a solve that a deadline cut short is abandoned, not used
+        stop.checkpoint()  # a solve that a deadline ended is abandoned, not used
         iterations += used
         solves += 1
         candidate = make_plan(mission, program.tours(x, plan.tours))
@@ -361,6 +361,7 @@ class _Program:
         floor = -math.log(1.0 / (1.0 + margin) + 1.0 / _SATURATION)  # i.e. s >= 1 + margin
         self.lbg = np.r_[np.full(n, floor), np.zeros(len(times))]
         self._nlp = {"x": x, "f": objective, "g": g, "p": ca.vertcat(self.correction, extra)}
+        self._stopper = StopCallback(self._nlp)
         self._solvers: dict[tuple[int, float | None], ca.Function] = {}
 
     def _pairs(self, a: np.ndarray, b: np.ndarray, reach: np.ndarray, gain: float,
@@ -378,9 +379,10 @@ class _Program:
         return everything[(distance <= reach) | (share >= _PAIR_FLOOR)]
 
     def solve(self, x0: np.ndarray, correction: np.ndarray, overhead: np.ndarray, *,
-              max_iter: int,
-              max_wall_time: float | None) -> tuple[np.ndarray, str, int]:
-        """IPOPT from x0: the last iterate, its return status and its iteration count.
+              max_iter: int, max_wall_time: float | None,
+              stop: Stop | None = None) -> tuple[np.ndarray, str, int]:
+        """IPOPT from x0: the last iterate, its return status and its iteration count; the
+        solve also ends at the first iteration after `stop` is out of time (StopCallback).
 
         Building a solver costs about as much as a hundred iterations, so solvers are kept,
         with the wall limit rounded down to a power of two to be found again."""
@@ -388,15 +390,21 @@ class _Program:
             max_wall_time = 2.0 ** math.floor(math.log2(max_wall_time))
         key = (int(max_iter), max_wall_time)
         if key not in self._solvers:
-            options = dict(_IPOPT, **{"ipopt.max_iter": key[0]})
+            options = dict(_IPOPT, **{"ipopt.max_iter": key[0]},
+                           iteration_callback=self._stopper)
             if max_wall_time is not None:
                 options["ipopt.max_wall_time"] = max_wall_time
             self._solvers[key] = ca.nlpsol("polish", "ipopt", self._nlp, options)
         solver = self._solvers[key]
         box = np.r_[np.full(len(x0) - 1, _TRUST_BOX), np.inf]
-        solution = solver(x0=x0, p=np.r_[correction, overhead], lbg=self.lbg, ubg=np.inf,
-                          lbx=np.maximum(x0 - box, np.r_[np.full(len(x0) - 1, -np.inf), 0.0]),
-                          ubx=x0 + box)
+        self._stopper.stop = stop
+        try:
+            solution = solver(x0=x0, p=np.r_[correction, overhead], lbg=self.lbg, ubg=np.inf,
+                              lbx=np.maximum(x0 - box,
+                                             np.r_[np.full(len(x0) - 1, -np.inf), 0.0]),
+                              ubx=x0 + box)
+        finally:
+            self._stopper.stop = None
         stats = solver.stats()
         x = np.asarray(solution["x"], dtype=float).ravel()
         if not np.isfinite(x).all():

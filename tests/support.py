@@ -2,13 +2,28 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
 from tourplan import Mission
+from tourplan.bounds import lower_bound
+from tourplan.planner import PlannerParams
+from tourplan.planner.callbacks import PlanCallbacks
+from tourplan.planner.pipeline import _search
+from tourplan.stop import Deadline
 from tourplan.verification import verify
 
-__all__ = ["check_plan"]
+__all__ = ["check_plan", "plan_until_tick"]
+
+
+def plan_until_tick(mission: Mission, ticks: int):
+    """The plan of a run whose time limit is `ticks` readings of a counter clock: where the
+    deadline cuts the search is then exact, the same on any machine."""
+    counter = itertools.count()
+    deadline = Deadline(ticks, clock=lambda: float(next(counter)))
+    return _search(mission, PlannerParams(), PlanCallbacks(), lower_bound(mission), deadline)
 
 
 def check_plan(mission: Mission, result) -> None:

@@ -9,7 +9,6 @@ InfeasibleError must name what failed. `make soak` (TOURPLAN_SOAK=1) runs thousa
 
 from __future__ import annotations
 
-import itertools
 import json
 import os
 import subprocess
@@ -22,15 +21,11 @@ from hypothesis import strategies as st
 
 from benchmarks.regimes_suite import family_mission
 from tourplan import Mission, Sensor, Target, Vehicle
-from tourplan.bounds import lower_bound
 from tourplan.errors import InfeasibleError
 from tourplan.io import waypoints_csv
-from tourplan.planner import PlannerParams, plan
-from tourplan.planner.callbacks import PlanCallbacks
-from tourplan.planner.pipeline import _search
-from tourplan.stop import Deadline
+from tourplan.planner import plan
 
-from .support import check_plan
+from .support import check_plan, plan_until_tick
 
 SOAK = bool(os.environ.get("TOURPLAN_SOAK"))
 EXAMPLES = 3000 if SOAK else 100
@@ -76,11 +71,18 @@ def test_every_emitted_plan_verifies(mission):
     check_plan(mission, result)
 
 
-@settings(max_examples=100 if SOAK else 3, deadline=None, derandomize=not SOAK,
-          suppress_health_check=[HealthCheck.too_slow])
-@given(family=st.sampled_from(["turn_fixed_ends", "mixed_speeds"]),
-       index=st.integers(0, 10**6),
-       budgets=st.lists(st.integers(1, 25), min_size=2, max_size=2, unique=True))
+# The budget properties: the regimes suite's families where the budget matters.
+BUDGET_PROPERTY = settings(max_examples=100 if SOAK else 3, deadline=None,
+                           derandomize=not SOAK, suppress_health_check=[HealthCheck.too_slow])
+BUDGET_FAMILIES = st.sampled_from(["turn_fixed_ends", "mixed_speeds"])
+
+
+def _two_budgets(largest: int) -> st.SearchStrategy[list[int]]:
+    return st.lists(st.integers(1, largest), min_size=2, max_size=2, unique=True)
+
+
+@BUDGET_PROPERTY
+@given(family=BUDGET_FAMILIES, index=st.integers(0, 10**6), budgets=_two_budgets(25))
 def test_a_larger_iteration_budget_never_gives_a_slower_plan(family, index, budgets):
     """Missions of the regimes suite's families where the budget matters (15-30 targets,
     fixed ends and turn radii, or mixed speeds; one run of 20 iterations was once slower than
@@ -98,23 +100,17 @@ def test_a_larger_iteration_budget_never_gives_a_slower_plan(family, index, budg
     assert after.mission_time <= before.mission_time, (small, large)
 
 
-@settings(max_examples=100 if SOAK else 3, deadline=None, derandomize=not SOAK,
-          suppress_health_check=[HealthCheck.too_slow])
-@given(family=st.sampled_from(["turn_fixed_ends", "mixed_speeds"]),
-       index=st.integers(0, 10**6),
-       ticks=st.lists(st.integers(1, 3000), min_size=2, max_size=2, unique=True))
+@BUDGET_PROPERTY
+@given(family=BUDGET_FAMILIES, index=st.integers(0, 10**6), ticks=_two_budgets(3000))
 def test_a_later_deadline_never_gives_a_slower_plan(family, index, ticks):
     """The same missions under a time limit whose clock is a counter (one tick per reading,
     so where it cuts the search is exact): cut later, the plan verifies and is at most as
     slow (a time limit cuts one fixed sequence of plans)."""
     mission = family_mission(family, index)
-    bound = lower_bound(mission)
     times = []
     for count in sorted(ticks):
-        counter = itertools.count()
-        deadline = Deadline(count, clock=lambda counter=counter: float(next(counter)))
         try:
-            result = _search(mission, PlannerParams(), PlanCallbacks(), bound, deadline)
+            result = plan_until_tick(mission, count)
         except InfeasibleError:
             return  # its first rung has no plan: nothing to compare
         check_plan(mission, result)

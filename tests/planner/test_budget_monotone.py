@@ -8,11 +8,9 @@ import itertools
 
 from benchmarks.regimes_suite import family_mission
 from tourplan import plan
-from tourplan.bounds import lower_bound
-from tourplan.planner import PlannerParams
-from tourplan.planner.callbacks import PlanCallbacks
-from tourplan.planner.pipeline import _search, iteration_ladder
-from tourplan.stop import Deadline
+from tourplan.planner.pipeline import iteration_ladder
+
+from ..support import plan_until_tick
 
 
 def test_every_budget_runs_the_rungs_of_every_smaller_one():
@@ -49,12 +47,9 @@ def test_a_later_deadline_never_gives_a_worse_plan():
     is exact: cut later, the plan is never slower; cut at once, the first verified plan is
     still returned (a deadline is armed only by a plan)."""
     mission = family_mission("mixed_speeds", 0)
-    bound = lower_bound(mission)
     times = []
     for ticks in (1, 40, 400, 4000):
-        counter = itertools.count()
-        deadline = Deadline(ticks, clock=lambda counter=counter: float(next(counter)))
-        result = _search(mission, PlannerParams(), PlanCallbacks(), bound, deadline)
+        result = plan_until_tick(mission, ticks)
         assert result.verification.ok and result.solver.rung >= 1
         times.append(result.mission_time)
     assert times == sorted(times, reverse=True), times

@@ -181,15 +181,22 @@ def _plan_command(args: argparse.Namespace) -> int:
     altitude = _checked_altitude(args)
     mission = _read_mission(args)
     _check_geolocated(args, mission)
+    warm_start = None
+    if args.warm_start is not None:
+        from ..io.readers import check_one_stdin, read_waypoints
+
+        check_one_stdin(args.targets, args.vehicles, args.warm_start)
+        warm_start = read_waypoints(args.warm_start, mission)
     params = PlannerParams(time_limit=args.time_limit, iterations=args.iterations,
                            seed=args.seed, loiter_radius=args.loiter_radius,
                            keep_best_on_interrupt=args.keep_best, polish=not args.no_polish)
     progress = None if args.quiet else PlanProgress()
     with progress or nullcontext():
         if args.confidence is None:
-            result = plan(mission, params, callbacks=progress)
+            result = plan(mission, params, callbacks=progress, warm_start=warm_start)
         else:
-            result = plan_with_confidence(mission, args.confidence, params, callbacks=progress)
+            result = plan_with_confidence(mission, args.confidence, params, callbacks=progress,
+                                          warm_start=warm_start)
     if result.solver.interrupted:
         print("tourplan: interrupted; writing the best verified plan found so far",
               file=sys.stderr)
@@ -450,6 +457,12 @@ def build_parser() -> argparse.ArgumentParser:
     plan_parser.add_argument("--no-polish", action="store_true",
                              help="skip the polish on the information yields (IPOPT), which "
                              "re-optimises the turning points of missions up to 50 targets")
+    plan_parser.add_argument("--warm-start", metavar="WAYPOINTS", default=None,
+                             help="an earlier plan's waypoints.csv (e.g. of this mission before "
+                             "a requirement was relaxed or a vehicle added): verified against "
+                             "this mission, it is a candidate from the start, so the plan is "
+                             "never slower than it; ignored, with a warning, if it no longer "
+                             "satisfies the mission")
     plan_parser.add_argument("--no-picture", action="store_true", help="skip plan.png")
     _report_argument(plan_parser)
     _altitude_argument(plan_parser)

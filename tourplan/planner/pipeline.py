@@ -24,7 +24,7 @@ import functools
 import logging
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -46,7 +46,7 @@ from .params import PlannerParams
 from .polish import PolishResult, polish
 from .repair import grow_surplus, repair
 from .stats import PlannerStats
-from .tours import order_for_turning, refine_and_verify, use_approach_radii
+from .tours import order_for_turning, refine_and_verify, tours_from_paths, use_approach_radii
 
 __all__ = ["plan", "plan_with_confidence", "iteration_ladder"]
 
@@ -88,7 +88,8 @@ _IDLE_TRIALS_UP_TO = 4
 
 
 def plan(mission: Mission, params: PlannerParams | None = None, *,
-         callbacks: PlanCallbacks | None = None, **options: Any) -> Plan:
+         callbacks: PlanCallbacks | None = None,
+         warm_start: Mapping[str, np.ndarray] | None = None, **options: Any) -> Plan:
     """Verified, time-optimised tours for the whole fleet.
 
     `params` (or the same fields as keyword arguments: time_limit, iterations, seed,
@@ -98,6 +99,12 @@ def plan(mission: Mission, params: PlannerParams | None = None, *,
     InfeasibleError when no repair satisfies every target. A KeyboardInterrupt propagates,
     unless keep_best_on_interrupt is set and a verified plan already exists: that plan is
     returned (its stats say interrupted).
+
+    `warm_start`: paths by vehicle id (an earlier plan's `paths`, or `io.read_waypoints`),
+    for instance of this mission before a requirement was relaxed or a vehicle was added.
+    Verified against this mission, they are a candidate from the start, so the plan returned
+    is never slower than them (its stage says "warm start" when nothing beat them); paths
+    that no longer satisfy the mission are left out, with a warning.
     """
     if params is None:
         params = PlannerParams(**options)
@@ -107,7 +114,7 @@ def plan(mission: Mission, params: PlannerParams | None = None, *,
     callbacks = callbacks or PlanCallbacks()
     callbacks.on_phase("loading compiled code")
     load_kernels()
-    return _plan(mission, params, callbacks)
+    return _plan(mission, params, callbacks, warm_start)
 
 
 @functools.cache
@@ -127,9 +134,10 @@ def load_kernels() -> None:
             load_far_field_kernels(mission, warm.paths)
 
 
-def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> Plan:
-    """`plan` once its kernels are loaded: the fastest plan of `_trajectory`, all of it under
-    an iteration budget, up to the deadline under a time limit."""
+def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
+          warm_start: Mapping[str, np.ndarray] | None = None) -> Plan:
+    """`plan` once its kernels are loaded: the fastest plan of `_trajectory` (or the warm
+    start), all of it under an iteration budget, up to the deadline under a time limit."""
     started = time.perf_counter()
     callbacks.on_start(len(mission.targets), len(mission.vehicles))
     callbacks.on_phase("lower bound")
@@ -137,19 +145,42 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks) -> 
     # loading the compiled kernels is charged to the search's clock.
     bound = lower_bound(mission)
     deadline = None if params.iterations is not None else Deadline(params.time_limit)
-    result = _search(mission, params, callbacks, bound, deadline)
+    start = None if warm_start is None else _warm_plan(mission, warm_start, params, bound)
+    result = _search(mission, params, callbacks, bound, deadline, start)
     result = replace(result, solver=replace(result.solver, wall_s=time.perf_counter() - started))
     log.info("plan: t_f %.6g s, %.2f s", result.mission_time, result.solver.wall_s)
     callbacks.on_end(result.mission_time)
     return result
 
 
+def _warm_plan(mission: Mission, paths: Mapping[str, np.ndarray], params: PlannerParams,
+               bound: LowerBound) -> Plan | None:
+    """The warm start's paths as a plan of this mission, or None (with a warning) where the
+    integrator says they do not satisfy it. Raises InputError for paths of vehicles the
+    mission does not have or that leave from elsewhere."""
+    tours = tours_from_paths(mission, paths)
+    result = verify(mission, {tour.vehicle_id: tour.points for tour in tours})
+    if not result.ok or not _within_range(tours):
+        short = int((~result.satisfied).sum())
+        why = (f"{short} target(s) short of their requirement" if short else
+               "; ".join(result.end_errors) or "a point out of range")
+        log.warning("the warm start does not satisfy this mission (%s); planning without it",
+                    why)
+        return None
+    stats = PlannerStats(params=params, cost_shrink=None, variants=0, routing=None,
+                         repairs=0, growth_rounds=0, stage="warm start", wall_s=0.0)
+    return Plan(mission, tours, result, bound=bound, solver=stats)
+
+
 def _search(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
-            bound: LowerBound, deadline: Deadline | None) -> Plan:
+            bound: LowerBound, deadline: Deadline | None, start: Plan | None = None) -> Plan:
     """The fastest plan `_trajectory` yields before it ends, before the deadline (armed by
     the first plan: that one is always waited for), or before Ctrl-C when the params keep the
-    best on interrupt."""
-    best: Plan | None = None
+    best on interrupt; `start` (a verified warm start) is the best until a faster one comes,
+    and the answer when the search finds none of its own."""
+    best = start
+    if best is not None:
+        callbacks.on_best(best.mission_time)
     interrupted = False
     try:
         for candidate in _trajectory(mission, params, callbacks, bound, deadline):
@@ -162,6 +193,10 @@ def _search(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
                 deadline.arm()
     except OutOfTime:
         pass  # only once armed: there is a plan
+    except InfeasibleError:
+        if start is None:
+            raise
+        log.warning("the search found no plan of its own; returning the warm start")
     except KeyboardInterrupt:
         if not (params.keep_best_on_interrupt and best is not None):
             raise

@@ -4,8 +4,10 @@ and the order of turn-radius routes chosen by the length they really fly."""
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
+import shapely
 
 from ..geometry import path_length, shortest_through_disks, tour_path
 from ..mission import Mission, Vehicle
@@ -15,7 +17,8 @@ from ..tours import Tour
 from ..verification import Verification, verify
 from .loiters import DiskState, loiter_circle, start_loiter
 
-__all__ = ["refined_tour", "refine_and_verify", "use_approach_radii", "order_for_turning"]
+__all__ = ["refined_tour", "refine_and_verify", "use_approach_radii", "order_for_turning",
+           "tours_from_paths"]
 
 # Routes of turn-radius vehicles up to this many targets get 2-opt on the lengths they fly
 # (each move costs one refinement, an SOCP); longer ones only have their reverse tried.
@@ -106,3 +109,23 @@ def order_for_turning(mission: Mission, orders: list[list[int]], state: DiskStat
                 break
             order, best = moves[shortest], lengths[shortest]
         orders[v] = order
+
+
+def tours_from_paths(mission: Mission, paths: Mapping[str, np.ndarray]) -> tuple[Tour, ...]:
+    """Tours, in the fleet's order, for paths by vehicle id that came from elsewhere (a warm
+    start): each serves the targets it passes closest to, in the order it passes them (the
+    planner's own tours list the targets they turn or loiter for; these paths carry no such
+    record). A vehicle without a path stays at its start."""
+    moving = [(v.id, np.asarray(paths.get(v.id, [v.start]), dtype=float).reshape(-1, 2))
+              for v in mission.vehicles]  # the fleet's order; a vehicle without a path stays
+    lines = [(vid, shapely.LineString(points)) for vid, points in moving
+             if len(points) > 1 and path_length(points) > 0]
+    served: dict[str, list[str]] = {vid: [] for vid, _ in moving}
+    if lines:
+        targets = shapely.points(mission.positions)
+        nearest = shapely.STRtree([line for _, line in lines]).query_nearest(
+            targets, all_matches=False)[1]
+        along = shapely.line_locate_point([lines[i][1] for i in nearest], targets)
+        for t in np.lexsort((along, nearest)):
+            served[lines[nearest[t]][0]].append(mission.targets[t].id)
+    return tuple(Tour(vid, points, tuple(served[vid])) for vid, points in moving)

@@ -4,9 +4,7 @@ One vehicle: iterated local search on its route. Several: each route so improved
 visits off the longest route, then ruin-and-recreate rounds (remove a few visits that lie
 close together, re-insert each by cheapest insertion, re-run the local search on the changed
 routes, accept by record-to-record travel on (makespan, total time)), keeping the best
-solution seen; the best is polished at the end. The rounds run in cycles that each restart
-from the best solution with a threshold falling to 0, alternately a low one (descend) and a
-high one (leave the current split of the visits between vehicles).
+solution seen; the best is polished at the end.
 """
 
 from __future__ import annotations
@@ -31,13 +29,8 @@ from .problem import NodePaths, RoutingProblem, symmetric
 
 __all__ = ["improve_min_max"]
 
-# Record-to-record acceptance: a makespan up to this share above the best, falling to 0 over
-# each cycle, the cycles taking the thresholds in turn. A single falling 5 % left berlin52
-# (m = 3) at 3149.8 on every seed; with the 30 % cycles 3 seeds of 3 reached LKH-3's 3069.6,
-# and kroA200 (m = 3) went from 4.6 % above LKH-3 to 1.2-4.2 % (60 s, 2-core EPYC).
-_THRESHOLDS = (0.05, 0.3)
-_CYCLE_BASE, _CYCLE_PER_VISIT = 10_000, 100  # rounds per cycle (at most the budget's iterations)
-_GIVE_UP = 4  # cycles in a row without a new best end the search
+_THRESHOLD = 0.05  # record-to-record acceptance: makespan up to 5 % above the best, falling to 0
+_STALL_BASE, _STALL_PER_VISIT = 20_000, 200  # ruin-and-recreate rounds without a new best
 _NEAR = 25  # neighbours of a visit that a ruin may remove with it
 # Transfers on costs from points: the visits of the longest route tried (those whose removal
 # saves most), and the visits of each other route whose edges each is tried next to.
@@ -56,9 +49,8 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
     ruin-and-recreate round (a few milliseconds at most on a few hundred visits). The local
     optimisation of each route before and after, and the final moves off the longest route
     (at most 10,000, each strictly lowering the larger of two route times), are bounded work
-    of their own that the stop does not count. The rounds run in cycles of 10,000 + 100 per
-    visit (a budget of fewer iterations is one cycle), and the search also ends when 4
-    cycles in a row bring no new best. `polished`: the orders are this function's own result
+    of their own that the stop does not count. The search also ends when 20,000 + 200 per
+    visit rounds bring no new best. `polished`: the orders are this function's own result
     (a search continued), so the local optimisation before is skipped. Assumes symmetric
     distances (2-opt reverses runs).
     """
@@ -78,36 +70,31 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
         orders, moved = _transfers(paths, orders, stop=stop)
     search = _RuinRecreate(paths, orders, state)
     best_orders, best_key = [list(o) for o in search.orders], _key(search.times)
-    phase = stop.share(1.0)
-    length = _CYCLE_BASE + _CYCLE_PER_VISIT * len(problem.visits)
-    if phase.iterations is not None:  # a budget shorter than a cycle is one cycle
-        length = min(length, phase.iterations)
-    rounds = cycle = fruitless = 0
-    while fruitless < _GIVE_UP:
-        found = False
-        top = _THRESHOLDS[cycle % len(_THRESHOLDS)]
-        for step in range(length):
-            if phase():
-                return _polished(paths, best_orders, state, moved + rounds)
-            search.round(top * (1.0 - (step + 1) / length), best_key[0])
-            rounds += 1
-            key = _key(search.times)
-            if key < best_key:
-                best_orders, best_key, found = [list(o) for o in search.orders], key, True
-        fruitless = 0 if found else fruitless + 1
-        cycle += 1
-        search.restart([list(o) for o in best_orders])
-    return _polished(paths, best_orders, state, moved + rounds)
+    phase = stop.share(1.0)  # the threshold falls over what is left of the budget
+    stall_limit = _STALL_BASE + _STALL_PER_VISIT * len(problem.visits)
+    rounds = stall = 0
+    while stall < stall_limit and not phase():
+        search.round(_THRESHOLD * max(0.0, 1.0 - _spent(phase)), best_key[0])
+        rounds += 1
+        key = _key(search.times)
+        if key < best_key:
+            best_orders, best_key, stall = [list(o) for o in search.orders], key, 0
+        else:
+            stall += 1
+    best_orders = [route_search(paths, v, o, kicks=20 * len(o), stall=2000, state=state)
+                   for v, o in enumerate(best_orders)]
+    best_orders, more = _transfers(paths, best_orders, stop=Stop(iterations=_POLISH_MOVES))
+    return best_orders, moved + rounds + more
 
 
-def _polished(paths: NodePaths, orders: list[list[int]], state: np.ndarray, moves: int
-              ) -> tuple[list[list[int]], int]:
-    """The search's best `orders` after a longer local search of each route and the moves
-    off the longest route (bounded work the budget does not count), and all moves run."""
-    orders = [route_search(paths, v, o, kicks=20 * len(o), stall=2000, state=state)
-              for v, o in enumerate(orders)]
-    orders, more = _transfers(paths, orders, stop=Stop(iterations=_POLISH_MOVES))
-    return orders, moves + more
+def _spent(stop: Stop) -> float:
+    """The share of `stop` used: of its iterations, or of its seconds, whichever is more
+    (the clock is read only when the stop has one)."""
+    spent = 0.0 if stop.iterations is None else stop.used / stop.iterations
+    if stop.clocked:
+        assert stop.seconds is not None
+        spent = max(spent, 1.0 - stop.remaining_seconds() / stop.seconds)
+    return spent
 
 
 def _key(times: np.ndarray) -> tuple[float, float]:
@@ -235,10 +222,6 @@ class _RuinRecreate:
             part = np.argpartition(sub, width - 1, axis=1)[:, :width]
             rank = np.argsort(np.take_along_axis(sub, part, axis=1), axis=1, kind="stable")
             self.near[lo:lo + 512] = visits[np.take_along_axis(part, rank, axis=1)]
-
-    def restart(self, orders: list[list[int]]) -> None:
-        """Continue from `orders` (the best solution: a new cycle)."""
-        self.orders, self.times = orders, self.paths.times(orders)
 
     def round(self, threshold: float, record: float) -> bool:
         """One ruin-and-recreate step, accepted when it improves the current solution or keeps

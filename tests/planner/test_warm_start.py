@@ -69,6 +69,7 @@ def test_a_warm_start_the_search_does_not_beat_is_returned_as_such():
     result = plan(mission, iterations=1, seed=0, warm_start=good.paths)
     assert result.solver.stage == "warm start"
     assert result.mission_time == good.mission_time
+    assert result.clusters == good.clusters  # the summary counts them as for any plan
     served = [tid for tour in result.tours for tid in tour.target_ids]
     assert sorted(served) == sorted(t.id for t in mission.targets)
 

@@ -169,7 +169,9 @@ def _warm_plan(mission: Mission, paths: Mapping[str, np.ndarray], params: Planne
         return None
     stats = PlannerStats(params=params, cost_shrink=None, variants=0, routing=None,
                          repairs=0, growth_rounds=0, stage="warm start", wall_s=0.0)
-    return Plan(mission, tours, result, bound=bound, solver=stats)
+    disks = visibility_disks(mission)  # for the summary and pictures, as the search's plans
+    return Plan(mission, tours, result, clusters=disks.clusters, disk_radii=disks.radii.copy(),
+                bound=bound, solver=stats)
 
 
 def _search(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,

@@ -174,19 +174,17 @@ def _plan_command(args: argparse.Namespace) -> int:
     from contextlib import nullcontext
 
     from ..io import write_plan
+    from ..io.readers import check_one_stdin, read_waypoints
     from ..planner import PlannerParams, plan, plan_with_confidence
     from .progress import PlanProgress
 
     _check_output_folder(args.out)
     altitude = _checked_altitude(args)
+    if args.warm_start is not None:
+        check_one_stdin(args.targets, args.vehicles, args.warm_start)
     mission = _read_mission(args)
     _check_geolocated(args, mission)
-    warm_start = None
-    if args.warm_start is not None:
-        from ..io.readers import check_one_stdin, read_waypoints
-
-        check_one_stdin(args.targets, args.vehicles, args.warm_start)
-        warm_start = read_waypoints(args.warm_start, mission)
+    warm_start = None if args.warm_start is None else read_waypoints(args.warm_start, mission)
     params = PlannerParams(time_limit=args.time_limit, iterations=args.iterations,
                            seed=args.seed, loiter_radius=args.loiter_radius,
                            keep_best_on_interrupt=args.keep_best, polish=not args.no_polish)

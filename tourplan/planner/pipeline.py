@@ -36,7 +36,7 @@ from ..geometry import visibility_disks
 from ..mission import MAX_COORDINATE, Mission, Sensor, Target, Vehicle
 from ..routing import Routes, RoutingProblem, solve_routing
 from ..stop import Deadline, OutOfTime, Stop
-from ..tours import Plan, Tour
+from ..tours import Plan, Tour, make_plan
 from ..verification import Verification, load_far_field_kernels, verify
 from .callbacks import PlanCallbacks
 from .costs import routing_problem
@@ -158,20 +158,18 @@ def _warm_plan(mission: Mission, paths: Mapping[str, np.ndarray], params: Planne
     """The warm start's paths as a plan of this mission, or None (with a warning) where the
     integrator says they do not satisfy it. Raises InputError for paths of vehicles the
     mission does not have or that leave from elsewhere."""
-    tours = tours_from_paths(mission, paths)
-    result = verify(mission, {tour.vehicle_id: tour.points for tour in tours})
-    if not result.ok or not _within_range(tours):
-        short = int((~result.satisfied).sum())
+    stats = PlannerStats(params=params, cost_shrink=None, variants=0, routing=None,
+                         repairs=0, growth_rounds=0, stage="warm start", wall_s=0.0)
+    warm = make_plan(mission, tours_from_paths(mission, paths), bound=bound, solver=stats)
+    if not warm.ok or not _within_range(warm.tours):
+        short = int((~warm.verification.satisfied).sum())
         why = (f"{short} target(s) short of their requirement" if short else
-               "; ".join(result.end_errors) or "a point out of range")
+               "; ".join(warm.verification.end_errors) or "a point out of range")
         log.warning("the warm start does not satisfy this mission (%s); planning without it",
                     why)
         return None
-    stats = PlannerStats(params=params, cost_shrink=None, variants=0, routing=None,
-                         repairs=0, growth_rounds=0, stage="warm start", wall_s=0.0)
     disks = visibility_disks(mission)  # for the summary and pictures, as the search's plans
-    return Plan(mission, tours, result, clusters=disks.clusters, disk_radii=disks.radii.copy(),
-                bound=bound, solver=stats)
+    return replace(warm, clusters=disks.clusters, disk_radii=disks.radii.copy())
 
 
 def _search(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,

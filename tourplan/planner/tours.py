@@ -117,7 +117,7 @@ def tours_from_paths(mission: Mission, paths: Mapping[str, np.ndarray]) -> tuple
     planner's own tours list the targets they turn or loiter for; these paths carry no such
     record). A vehicle without a path stays at its start."""
     moving = [(v.id, np.asarray(paths.get(v.id, [v.start]), dtype=float).reshape(-1, 2))
-              for v in mission.vehicles]  # the fleet's order; a vehicle without a path stays
+              for v in mission.vehicles]
     lines = [(vid, shapely.LineString(points)) for vid, points in moving
              if len(points) > 1 and path_length(points) > 0]
     served: dict[str, list[str]] = {vid: [] for vid, _ in moving}

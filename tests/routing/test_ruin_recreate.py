@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 from scipy.spatial.distance import cdist
 
-from tourplan.routing import RoutingProblem, improve_min_max, route_times
+from tourplan.routing import RoutingProblem, improve_min_max, route_times, ruin_recreate
 from tourplan.routing.insertion import insertion_routes
 from tourplan.stop import Stop
 
@@ -47,3 +47,46 @@ def test_asymmetric_distances_are_left_alone():
     distances = np.array([[0.0, 1.0, 2.0], [5.0, 0.0, 1.0], [2.0, 1.0, 0.0]])
     problem = RoutingProblem(distances, (1, 2), (0,), (0,), (1.0,))
     assert improve_min_max(problem, [[2, 1]], stop=Stop(iterations=10)) == ([[2, 1]], 0)
+
+
+def _thresholds(monkeypatch, iterations: int) -> list[float]:
+    """The thresholds of every ruin-and-recreate round on a 20-visit, 2-vehicle problem with
+    a stall of 60 rounds and cycles of 40 (the module's counts shrunk to fit a test)."""
+    monkeypatch.setattr(ruin_recreate, "_STALL_BASE", 60)
+    monkeypatch.setattr(ruin_recreate, "_STALL_PER_VISIT", 0)
+    monkeypatch.setattr(ruin_recreate, "_CYCLE_BASE", 40)
+    monkeypatch.setattr(ruin_recreate, "_CYCLE_PER_VISIT", 0)
+    seen: list[float] = []
+    original = ruin_recreate._RuinRecreate.round
+
+    def spy(self, threshold: float) -> bool:
+        seen.append(threshold)
+        return original(self, threshold)
+
+    monkeypatch.setattr(ruin_recreate._RuinRecreate, "round", spy)
+    points = np.vstack([[[0, 0], [0, 0]], np.random.default_rng(3).uniform(-10, 10, (20, 2))])
+    problem = RoutingProblem(cdist(points, points), tuple(range(2, 22)), (0, 1), (0, 1),
+                             (1.0, 1.0))
+    improve_min_max(problem, insertion_routes(problem), stop=Stop(iterations=iterations))
+    return seen
+
+
+def test_a_stalled_descent_goes_on_in_cycles_until_four_bring_nothing(monkeypatch):
+    """Once 60 rounds bring no new best, the budget left is spent in cycles of 40 rounds
+    whose thresholds fall from 30 % and from 5 % in turn; the search ends by itself after
+    four fruitless cycles, long before its 100,000 iterations."""
+    seen = _thresholds(monkeypatch, 100_000)
+    assert len(seen) < 100_000
+    descent = next(i for i, t in enumerate(seen) if t > ruin_recreate._THRESHOLD)
+    cycles = np.reshape(seen[descent:], (-1, 40))  # whole cycles: none was cut short
+    assert len(cycles) >= 4
+    assert np.allclose(cycles[:, 0] / (1 - 1 / 40), [(0.3, 0.05)[c % 2]
+                                                     for c in range(len(cycles))])
+    assert np.all(np.diff(cycles, axis=1) < 0) and np.allclose(cycles[:, -1], 0.0)
+
+
+def test_a_budget_the_descent_fills_has_no_cycles(monkeypatch):
+    """A budget that ends before the descent stalls is the descent alone (as in the
+    planner's rungs): every threshold at most 5 %, one per iteration."""
+    seen = _thresholds(monkeypatch, 50)
+    assert len(seen) == 50 and max(seen) <= ruin_recreate._THRESHOLD

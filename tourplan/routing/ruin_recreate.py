@@ -4,7 +4,9 @@ One vehicle: iterated local search on its route. Several: each route so improved
 visits off the longest route, then ruin-and-recreate rounds (remove a few visits that lie
 close together, re-insert each by cheapest insertion, re-run the local search on the changed
 routes, accept by record-to-record travel on (makespan, total time)), keeping the best
-solution seen; the best is polished at the end.
+solution seen; the best is polished at the end. A descent that stalls before the budget ends
+is followed by cycles that restart from the best solution, their threshold falling from 30 %
+and from 5 % in turn: the high one leaves the current split of the visits between vehicles.
 """
 
 from __future__ import annotations
@@ -31,6 +33,14 @@ __all__ = ["improve_min_max"]
 
 _THRESHOLD = 0.05  # record-to-record acceptance: makespan up to 5 % above the best, falling to 0
 _STALL_BASE, _STALL_PER_VISIT = 20_000, 200  # ruin-and-recreate rounds without a new best
+# After a stall, cycles of this many rounds, each threshold falling to 0 over one; the search
+# ends after _GIVE_UP cycles in a row without a new best. The single descent left berlin52
+# (m = 3) at 3149.8 on every seed, stalled after half of 60 s; cycles from every round on
+# reached LKH-3's 3069.6 there but, on 150-200 visits, ended 60 s inside a 30 % cycle
+# (suite b's max 5.33 % against 2.99 %), so they begin only where the descent stalls.
+_CYCLE_THRESHOLDS = (0.3, 0.05)
+_CYCLE_BASE, _CYCLE_PER_VISIT = 10_000, 100
+_GIVE_UP = 4
 _NEAR = 25  # neighbours of a visit that a ruin may remove with it
 # Transfers on costs from points: the visits of the longest route tried (those whose removal
 # saves most), and the visits of each other route whose edges each is tried next to.
@@ -49,8 +59,9 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
     ruin-and-recreate round (a few milliseconds at most on a few hundred visits). The local
     optimisation of each route before and after, and the final moves off the longest route
     (at most 10,000, each strictly lowering the larger of two route times), are bounded work
-    of their own that the stop does not count. The search also ends when 20,000 + 200 per
-    visit rounds bring no new best. `polished`: the orders are this function's own result
+    of their own that the stop does not count. Once 20,000 + 200 per visit rounds bring no
+    new best, cycles of 10,000 + 100 per visit rounds restart from the best, and the search
+    ends when 4 of them in a row bring none. `polished`: the orders are this function's own result
     (a search continued), so the local optimisation before is skipped. Assumes symmetric
     distances (2-opt reverses runs).
     """
@@ -69,22 +80,33 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
                   for v, o in enumerate(orders)]
         orders, moved = _transfers(paths, orders, stop=stop)
     search = _RuinRecreate(paths, orders, state)
-    best_orders, best_key = [list(o) for o in search.orders], _key(search.times)
-    phase = stop.share(1.0)  # the threshold falls over what is left of the budget
-    stall_limit = _STALL_BASE + _STALL_PER_VISIT * len(problem.visits)
-    rounds = stall = 0
+    phase = stop.share(1.0)  # the descent's threshold falls over what is left of the budget
+    stall, stall_limit = 0, _STALL_BASE + _STALL_PER_VISIT * len(problem.visits)
     while stall < stall_limit and not phase():
-        search.round(_THRESHOLD * max(0.0, 1.0 - _spent(phase)), best_key[0])
-        rounds += 1
-        key = _key(search.times)
-        if key < best_key:
-            best_orders, best_key, stall = [list(o) for o in search.orders], key, 0
-        else:
-            stall += 1
+        stall = 0 if search.round(_THRESHOLD * max(0.0, 1.0 - _spent(phase))) else stall + 1
+    if stall >= stall_limit:  # stalled with budget left
+        _cycles(search, phase, _CYCLE_BASE + _CYCLE_PER_VISIT * len(problem.visits))
     best_orders = [route_search(paths, v, o, kicks=20 * len(o), stall=2000, state=state)
-                   for v, o in enumerate(best_orders)]
+                   for v, o in enumerate(search.best_orders)]
     best_orders, more = _transfers(paths, best_orders, stop=Stop(iterations=_POLISH_MOVES))
-    return best_orders, moved + rounds + more
+    return best_orders, moved + search.rounds + more
+
+
+def _cycles(search: _RuinRecreate, phase: Stop, length: int) -> None:
+    """Rounds in cycles of `length` that restart from the best solution, the threshold of
+    each falling to 0 from the next of _CYCLE_THRESHOLDS, until `phase` ends or _GIVE_UP
+    cycles in a row bring no new best."""
+    cycle = fruitless = 0
+    while fruitless < _GIVE_UP:
+        search.restart()
+        top = _CYCLE_THRESHOLDS[cycle % len(_CYCLE_THRESHOLDS)]
+        found = False
+        for step in range(length):
+            if phase():
+                return
+            found = search.round(top * (1.0 - (step + 1) / length)) or found
+        fruitless = 0 if found else fruitless + 1
+        cycle += 1
 
 
 def _spent(stop: Stop) -> float:
@@ -202,12 +224,15 @@ def _transfers(paths: NodePaths, orders: list[list[int]], *, stop: Stop
 
 
 class _RuinRecreate:
-    """The current solution of ruin-and-recreate and one round of it (`round`)."""
+    """The current and the best solution of ruin-and-recreate, the rounds run, and one round
+    (`round`)."""
 
     def __init__(self, paths: NodePaths, orders: list[list[int]], state: np.ndarray) -> None:
         self.paths, self.state = paths, state
         self.orders = orders
         self.times = paths.times(orders)
+        self.best_orders, self.best_key = [list(o) for o in orders], _key(self.times)
+        self.rounds = 0
         visits = np.asarray(paths.problem.visits)
         self.visits = visits
         self.index = {int(x): i for i, x in enumerate(visits)}
@@ -223,9 +248,15 @@ class _RuinRecreate:
             rank = np.argsort(np.take_along_axis(sub, part, axis=1), axis=1, kind="stable")
             self.near[lo:lo + 512] = visits[np.take_along_axis(part, rank, axis=1)]
 
-    def round(self, threshold: float, record: float) -> bool:
+    def restart(self) -> None:
+        """Continue from the best solution (a new cycle)."""
+        self.orders = [list(o) for o in self.best_orders]
+        self.times = self.paths.times(self.orders)
+
+    def round(self, threshold: float) -> bool:
         """One ruin-and-recreate step, accepted when it improves the current solution or keeps
-        the makespan within `threshold` of the record; True when it improved."""
+        the makespan within `threshold` of the best; True when it is a new best."""
+        self.rounds += 1
         orders = [list(o) for o in self.orders]
         times = self.times.copy()
         n = len(self.visits)
@@ -253,8 +284,10 @@ class _RuinRecreate:
             orders[v] = route_search(self.paths, v, orders[v], kicks=0, stall=1,
                                      state=self.state)
             times[v] = self.paths.time(v, orders[v])
-        new, old = _key(times), _key(self.times)
-        if new < old or new[0] <= record * (1.0 + threshold):
+        new = _key(times)
+        if new < _key(self.times) or new[0] <= self.best_key[0] * (1.0 + threshold):
             self.orders, self.times = orders, times
-            return new < old
+            if new < self.best_key:
+                self.best_orders, self.best_key = [list(o) for o in orders], new
+                return True
         return False

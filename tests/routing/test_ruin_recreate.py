@@ -9,6 +9,8 @@ from scipy.spatial.distance import cdist
 
 from tourplan.routing import RoutingProblem, improve_min_max, route_times, ruin_recreate
 from tourplan.routing.insertion import insertion_routes
+from tourplan.routing.local_search import seed_state
+from tourplan.routing.problem import NodePaths
 from tourplan.stop import Stop
 
 
@@ -90,3 +92,25 @@ def test_a_budget_the_descent_fills_has_no_cycles(monkeypatch):
     planner's rungs): every threshold at most 5 %, one per iteration."""
     seen = _thresholds(monkeypatch, 50)
     assert len(seen) == 50 and max(seen) <= ruin_recreate._THRESHOLD
+
+
+def test_the_compiled_round_is_the_python_round():
+    """On a dense matrix the round runs compiled (`compiled_round`); from the same start and
+    seed it finds the very orders the Python round (the one `PointCosts` use) finds, with
+    service times, mixed speeds, closed and free ends, and leaves the random state alike."""
+    for trial in range(3):
+        rng = np.random.default_rng(trial)
+        n, m = 30 + 10 * trial, 2 + trial
+        points = np.vstack([rng.uniform(0, 100, (m, 2)), rng.uniform(0, 100, (n, 2))])
+        problem = RoutingProblem(cdist(points, points), tuple(range(m, m + n)),
+                                 tuple(range(m)), tuple(range(m)) if trial % 2 else (None,) * m,
+                                 tuple(1.0 + 0.5 * (v % 2) for v in range(m)),
+                                 service=rng.uniform(0, 3, m + n))
+        paths, start = NodePaths(problem), insertion_routes(problem)
+        compiled = ruin_recreate._MatrixRuinRecreate(paths, start, seed_state(trial))
+        python = ruin_recreate._PointRuinRecreate(paths, start, seed_state(trial))
+        for k in range(1000):
+            assert compiled.round(0.05 * (1 - k / 1000)) == python.round(0.05 * (1 - k / 1000))
+        assert compiled.best_orders == python.best_orders
+        assert np.isclose(compiled.best_key[0], python.best_key[0], rtol=1e-12)
+        assert compiled.state == python.state

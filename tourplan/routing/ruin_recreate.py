@@ -3,21 +3,24 @@
 One vehicle: iterated local search on its route. Several: each route so improved, moves of
 visits off the longest route, then ruin-and-recreate rounds (remove a few visits that lie
 close together, re-insert each by cheapest insertion, re-run the local search on the changed
-routes, accept by record-to-record travel on (makespan, total time)), keeping the best
-solution seen; the best is polished at the end. A descent that stalls before the budget ends
-is followed by cycles that restart from the best solution, their threshold falling from 30 %
-and from 5 % in turn: the high one leaves the current split of the visits between vehicles.
+routes, accept by record-to-record travel on (makespan, total time); on a dense matrix the
+round is compiled, `compiled_round`), keeping the best solution seen; the best is polished at
+the end. A descent that stalls before the budget ends is followed by cycles that restart
+from the best solution, their threshold falling from 30 % and from 5 % in turn: the high one
+leaves the current split of the visits between vehicles.
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from ..stop import Stop
+from .compiled_round import compiled_round
 from .insertion import insert_cheapest
 from .local_search import (
     improve_route,
@@ -79,7 +82,8 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
         orders = [route_search(paths, v, o, kicks=10 * len(o), stall=1000, state=state)
                   for v, o in enumerate(orders)]
         orders, moved = _transfers(paths, orders, stop=stop)
-    search = _RuinRecreate(paths, orders, state)
+    search = (_PointRuinRecreate if isinstance(paths.d, PointCosts) else _MatrixRuinRecreate)(
+        paths, orders, state)
     phase = stop.share(1.0)  # the descent's threshold falls over what is left of the budget
     stall, stall_limit = 0, _STALL_BASE + _STALL_PER_VISIT * len(problem.visits)
     while stall < stall_limit and not phase():
@@ -225,23 +229,22 @@ def _transfers(paths: NodePaths, orders: list[list[int]], *, stop: Stop
 
 class _RuinRecreate:
     """The current and the best solution of ruin-and-recreate, the rounds run, and one round
-    (`round`)."""
+    (`round`); the subclasses hold the current solution and ruin and recreate it."""
 
     def __init__(self, paths: NodePaths, orders: list[list[int]], state: np.ndarray) -> None:
         self.paths, self.state = paths, state
-        self.orders = orders
+        self.current = self._load(orders)
         self.times = paths.times(orders)
         self.best_orders, self.best_key = [list(o) for o in orders], _key(self.times)
         self.rounds = 0
         visits = np.asarray(paths.problem.visits)
         self.visits = visits
-        self.index = {int(x): i for i, x in enumerate(visits)}
         width = min(len(visits), _NEAR)
         if isinstance(paths.d, PointCosts):  # each visit first, as on the matrix (its 0)
             found = paths.d.neighbours(visits, width - 1)
             self.near = np.hstack([visits[:, None], visits[found]])
             return
-        self.near = np.empty((len(visits), width), dtype=int)
+        self.near = np.empty((len(visits), width), dtype=np.int64)
         for lo in range(0, len(visits), 512):  # row blocks: no second N x N matrix
             sub = paths.d[np.ix_(visits[lo:lo + 512], visits)]
             part = np.argpartition(sub, width - 1, axis=1)[:, :width]
@@ -250,14 +253,80 @@ class _RuinRecreate:
 
     def restart(self) -> None:
         """Continue from the best solution (a new cycle)."""
-        self.orders = [list(o) for o in self.best_orders]
-        self.times = self.paths.times(self.orders)
+        self.current = self._load(self.best_orders)
+        self.times = self.paths.times(self.best_orders)
 
     def round(self, threshold: float) -> bool:
         """One ruin-and-recreate step, accepted when it improves the current solution or keeps
         the makespan within `threshold` of the best; True when it is a new best."""
         self.rounds += 1
-        orders = [list(o) for o in self.orders]
+        candidate, times = self._recreated()
+        new = _key(times)
+        if new < _key(self.times) or new[0] <= self.best_key[0] * (1.0 + threshold):
+            self.current, self.times = candidate, times
+            if new < self.best_key:
+                self.best_orders, self.best_key = self._orders(candidate), new
+                return True
+        return False
+
+    def _load(self, orders: list[list[int]]) -> Any:
+        """The current solution as the subclass holds it, from visit orders."""
+        raise NotImplementedError
+
+    def _orders(self, solution: Any) -> list[list[int]]:
+        raise NotImplementedError
+
+    def _recreated(self) -> tuple[Any, np.ndarray]:
+        """A ruined and recreated copy of the current solution, and its route times."""
+        raise NotImplementedError
+
+
+class _MatrixRuinRecreate(_RuinRecreate):
+    """On a dense matrix: routes as rows of node paths (start, visits, end), each round one
+    call of the compiled `compiled_round`."""
+
+    def __init__(self, paths: NodePaths, orders: list[list[int]], state: np.ndarray) -> None:
+        super().__init__(paths, orders, state)
+        assert isinstance(paths.d, np.ndarray)
+        self.row_of = np.full(len(paths.d), -1, dtype=np.int64)
+        self.row_of[self.visits] = np.arange(len(self.visits))
+
+    def _load(self, orders: list[list[int]]) -> tuple[np.ndarray, np.ndarray]:
+        rows = np.zeros((len(orders), len(self.paths.d) + 1), dtype=np.int64)
+        sizes = np.zeros(len(orders), dtype=np.int64)
+        for v, order in enumerate(orders):
+            nodes = self.paths.nodes(v, order)
+            rows[v, :len(nodes)], sizes[v] = nodes, len(nodes)
+        return rows, sizes
+
+    def _orders(self, solution: tuple[np.ndarray, np.ndarray]) -> list[list[int]]:
+        rows, sizes = solution
+        return [[int(x) for x in rows[v, 1:sizes[v] - 1]] for v in range(len(sizes))]
+
+    def _recreated(self) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray]:
+        rows, sizes = (a.copy() for a in self.current)
+        times = self.times.copy()
+        compiled_round(self.paths.d, self.paths.service, self.paths.speeds, rows, sizes, times,
+                       self.visits, self.near, self.row_of, self.state)
+        return (rows, sizes), times
+
+
+class _PointRuinRecreate(_RuinRecreate):
+    """On costs from coordinates: routes as lists of visits, each round in Python with the
+    KD-tree route searches of `route_search` (no dense local matrix)."""
+
+    def __init__(self, paths: NodePaths, orders: list[list[int]], state: np.ndarray) -> None:
+        super().__init__(paths, orders, state)
+        self.index = {int(x): i for i, x in enumerate(self.visits)}
+
+    def _load(self, orders: list[list[int]]) -> list[list[int]]:
+        return [list(o) for o in orders]
+
+    def _orders(self, solution: list[list[int]]) -> list[list[int]]:
+        return [list(o) for o in solution]
+
+    def _recreated(self) -> tuple[list[list[int]], np.ndarray]:
+        orders = [list(o) for o in self.current]
         times = self.times.copy()
         n = len(self.visits)
         longest = int(np.argmax(times))
@@ -284,10 +353,4 @@ class _RuinRecreate:
             orders[v] = route_search(self.paths, v, orders[v], kicks=0, stall=1,
                                      state=self.state)
             times[v] = self.paths.time(v, orders[v])
-        new = _key(times)
-        if new < _key(self.times) or new[0] <= self.best_key[0] * (1.0 + threshold):
-            self.orders, self.times = orders, times
-            if new < self.best_key:
-                self.best_orders, self.best_key = [list(o) for o in orders], new
-                return True
-        return False
+        return orders, times

@@ -16,7 +16,7 @@ from numba import njit
 
 from .local_search import _NEIGHBOURS, _iterated_local_search, _xorshift
 
-__all__ = ["compiled_round", "route_seconds"]
+__all__ = ["compiled_round"]
 
 
 @njit(cache=True)
@@ -25,7 +25,7 @@ def _below(state: np.ndarray, n: int) -> int:
 
 
 @njit(cache=True)
-def route_seconds(d: np.ndarray, service: np.ndarray, speed: float, path: np.ndarray) -> float:
+def _route_seconds(d: np.ndarray, service: np.ndarray, speed: float, path: np.ndarray) -> float:
     """The time of one node path (start, visits, end): its legs and the visits' service."""
     metres = 0.0
     for t in range(path.shape[0] - 1):
@@ -123,7 +123,7 @@ def compiled_round(d: np.ndarray, service: np.ndarray, speeds: np.ndarray,
         if kept != sizes[v] - 1:
             paths[v, kept] = paths[v, sizes[v] - 1]
             sizes[v] = kept + 1
-            times[v] = route_seconds(d, service, speeds[v], paths[v, :sizes[v]])
+            times[v] = _route_seconds(d, service, speeds[v], paths[v, :sizes[v]])
             touched[v] = True
     for t in range(count - 1, 0, -1):  # random insertion order
         j = _below(state, t + 1)
@@ -133,4 +133,4 @@ def compiled_round(d: np.ndarray, service: np.ndarray, speeds: np.ndarray,
     for v in range(paths.shape[0]):
         if touched[v]:
             _search_route(d, paths[v, :sizes[v]], state)
-            times[v] = route_seconds(d, service, speeds[v], paths[v, :sizes[v]])
+            times[v] = _route_seconds(d, service, speeds[v], paths[v, :sizes[v]])

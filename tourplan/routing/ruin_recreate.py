@@ -64,9 +64,9 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
     (at most 10,000, each strictly lowering the larger of two route times), are bounded work
     of their own that the stop does not count. Once 20,000 + 200 per visit rounds bring no
     new best, cycles of 10,000 + 100 per visit rounds restart from the best, and the search
-    ends when 4 of them in a row bring none. `polished`: the orders are this function's own result
-    (a search continued), so the local optimisation before is skipped. Assumes symmetric
-    distances (2-opt reverses runs).
+    ends when 4 of them in a row bring none. `polished`: the orders are this function's own
+    result (a search continued), so the local optimisation before is skipped. Assumes
+    symmetric distances (2-opt reverses runs).
     """
     paths = NodePaths(problem)
     state = seed_state(seed)

@@ -132,6 +132,10 @@ def test_a_reference_that_ends_worse_keeps_the_warm_start(two_targets, caplog):
     assert "the reference did not improve on the planner" in caplog.text
     assert all(s.mission_time > planned.mission_time or not s.verified
                for a in result.solver.starts for s in a.solves)
+    # The warning says whether the reference's own best verifies (a t_f below the planner's
+    # that misses a target is not an improvement).
+    unverified = not any(s.verified for a in result.solver.starts for s in a.solves)
+    assert ("which does not verify" in caplog.text) == unverified
 
 
 def test_a_spent_budget_starts_nothing_new(two_targets):

@@ -263,8 +263,10 @@ def solve_baseline(mission: Mission, *, params: BaselineParams | None = None,
         replayed = make_plan(mission, initial.tours)
         if _rank(replayed) < final.key:
             logger.warning("baseline: the reference did not improve on the planner (best "
-                           "t_f %.6g s against %.6g s): the planner's tours are kept",
-                           final.plan.mission_time, replayed.mission_time)
+                           "t_f %.6g s%s, against %.6g s): the planner's tours are kept",
+                           final.plan.mission_time,
+                           "" if final.plan.ok else ", which does not verify",
+                           replayed.mission_time)
             tours, kept = list(initial.tours), True
     disks = visibility_disks(mission)
     plan = make_plan(mission, tours, clusters=disks.clusters, disk_radii=disks.radii,

@@ -1,77 +1,119 @@
 """Dubins curves: the shortest paths between poses for a vehicle with a minimum turn radius
-(Dubins 1957), as lengths (vectorised, for choosing headings) and as sampled polylines."""
+(Dubins 1957), as lengths (compiled and elementwise, for choosing headings) and as sampled
+polylines."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+from numba import njit
 
 from .polyline import circle_arc
 
-__all__ = ["dubins_length", "dubins_path"]
-
-
-def _mod2pi(angle: np.ndarray | float) -> np.ndarray | float:
-    return angle % (2.0 * math.pi)
+__all__ = ["dubins_leg", "dubins_length", "dubins_path"]
 
 
 _WORDS = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
 
 
-def _dubins_words(alpha: np.ndarray, beta: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """The six Dubins paths in normalised form (turn radius 1), elementwise over arrays of
-    poses: segment lengths of shape (6, 3, *shape) in the order of _WORDS, NaN where a word
-    does not exist."""
-    sa, sb, ca, cb = np.sin(alpha), np.sin(beta), np.cos(alpha), np.cos(beta)
-    cab = np.cos(alpha - beta)
-    with np.errstate(invalid="ignore"):
-        lsl = np.sqrt(2 + d * d - 2 * cab + 2 * d * (sa - sb))
-        rsr = np.sqrt(2 + d * d - 2 * cab + 2 * d * (sb - sa))
-        lsr = np.sqrt(-2 + d * d + 2 * cab + 2 * d * (sa + sb))
-        rsl = np.sqrt(-2 + d * d + 2 * cab - 2 * d * (sa + sb))
-        rlr = _mod2pi(2 * math.pi - np.arccos((6.0 - d * d + 2 * cab + 2 * d * (sa - sb)) / 8.0))
-        lrl = _mod2pi(2 * math.pi - np.arccos((6.0 - d * d + 2 * cab + 2 * d * (sb - sa)) / 8.0))
-    tmp_lsl = np.arctan2(cb - ca, d + sa - sb)
-    tmp_rsr = np.arctan2(ca - cb, d - sa + sb)
-    tmp_lsr = np.arctan2(-ca - cb, d + sa + sb) - np.arctan2(-2.0, lsr)
-    tmp_rsl = np.arctan2(ca + cb, d - sa - sb) - np.arctan2(2.0, rsl)
-    t_rlr = _mod2pi(alpha - tmp_rsr + rlr / 2.0)
-    t_lrl = _mod2pi(-alpha + np.arctan2(-ca + cb, d + sa - sb) + lrl / 2.0)
-    words = np.array([
-        [_mod2pi(tmp_lsl - alpha), lsl, _mod2pi(beta - tmp_lsl)],
-        [_mod2pi(alpha - tmp_rsr), rsr, _mod2pi(tmp_rsr - beta)],
-        [_mod2pi(tmp_lsr - alpha), lsr, _mod2pi(tmp_lsr - _mod2pi(beta))],
-        [_mod2pi(alpha - tmp_rsl), rsl, _mod2pi(beta - tmp_rsl)],
-        [t_rlr, rlr, _mod2pi(alpha - beta - t_rlr + rlr)],
-        [t_lrl, lrl, _mod2pi(_mod2pi(beta) - alpha - t_lrl + lrl)]])
-    return np.where(np.isnan(words).any(axis=1, keepdims=True), np.nan, words)
+@njit(cache=True)
+def _mod2pi(angle: float) -> float:
+    return angle % (2.0 * math.pi)
 
 
-def _words_between(start: np.ndarray, start_heading: np.ndarray | float, end: np.ndarray,
-                   end_heading: np.ndarray | float, radius: float
-                   ) -> tuple[np.ndarray, np.ndarray]:
-    """The six Dubins words between poses, in units of the radius (see `_dubins_words`), and
-    the distance between the points in the same units. Elementwise: points of shape (..., 2)
-    and headings broadcast against their leading shape (...)."""
-    delta = np.asarray(end, dtype=float) - np.asarray(start, dtype=float)
-    dist = np.hypot(delta[..., 0], delta[..., 1]) / radius
-    theta = np.where(dist > 0, np.arctan2(delta[..., 1], delta[..., 0]), 0.0)
-    alpha = _mod2pi(np.asarray(start_heading, dtype=float) - theta)
-    beta = _mod2pi(np.asarray(end_heading, dtype=float) - theta)
-    alpha, beta, dist = np.broadcast_arrays(alpha, beta, dist)
-    return _dubins_words(alpha, beta, dist), dist
+@njit(cache=True)
+def _shortest_word(alpha: float, beta: float, d: float) -> tuple[int, float, float, float]:
+    """The shortest of the six Dubins words in normalised form (turn radius 1, poses at
+    headings alpha and beta relative to the chord of length d): its index in _WORDS and its
+    three segment lengths; index -1 where none exists (numerically degenerate poses).
+    Compiled: the free headings are chosen by thousands of these per tour."""
+    sa, sb, ca, cb = math.sin(alpha), math.sin(beta), math.cos(alpha), math.cos(beta)
+    cab = math.cos(alpha - beta)
+    best, best_total = -1, math.inf
+    t_best = p_best = q_best = 0.0
+    tmp_rsr = math.atan2(ca - cb, d - sa + sb)
+    for word in range(6):
+        if word == 0:  # LSL
+            square = 2 + d * d - 2 * cab + 2 * d * (sa - sb)
+            if square < 0:
+                continue
+            p = math.sqrt(square)
+            tmp = math.atan2(cb - ca, d + sa - sb)
+            t, q = _mod2pi(tmp - alpha), _mod2pi(beta - tmp)
+        elif word == 1:  # RSR
+            square = 2 + d * d - 2 * cab + 2 * d * (sb - sa)
+            if square < 0:
+                continue
+            p = math.sqrt(square)
+            t, q = _mod2pi(alpha - tmp_rsr), _mod2pi(tmp_rsr - beta)
+        elif word == 2:  # LSR
+            square = -2 + d * d + 2 * cab + 2 * d * (sa + sb)
+            if square < 0:
+                continue
+            p = math.sqrt(square)
+            tmp = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
+            t, q = _mod2pi(tmp - alpha), _mod2pi(tmp - _mod2pi(beta))
+        elif word == 3:  # RSL
+            square = -2 + d * d + 2 * cab - 2 * d * (sa + sb)
+            if square < 0:
+                continue
+            p = math.sqrt(square)
+            tmp = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
+            t, q = _mod2pi(alpha - tmp), _mod2pi(beta - tmp)
+        elif word == 4:  # RLR
+            cosine = (6.0 - d * d + 2 * cab + 2 * d * (sa - sb)) / 8.0
+            if abs(cosine) > 1:
+                continue
+            p = _mod2pi(2 * math.pi - math.acos(cosine))
+            t = _mod2pi(alpha - tmp_rsr + p / 2.0)
+            q = _mod2pi(alpha - beta - t + p)
+        else:  # LRL
+            cosine = (6.0 - d * d + 2 * cab + 2 * d * (sb - sa)) / 8.0
+            if abs(cosine) > 1:
+                continue
+            p = _mod2pi(2 * math.pi - math.acos(cosine))
+            t = _mod2pi(-alpha + math.atan2(-ca + cb, d + sa - sb) + p / 2.0)
+            q = _mod2pi(_mod2pi(beta) - alpha - t + p)
+        total = t + p + q
+        if total < best_total:
+            best, best_total, t_best, p_best, q_best = word, total, t, p, q
+    return best, t_best, p_best, q_best
+
+
+@njit(cache=True)
+def dubins_leg(x0: float, y0: float, start_heading: float, x1: float, y1: float,
+               end_heading: float, radius: float) -> float:
+    """The length of one shortest curvature-bounded path (the straight distance where no word
+    exists), compiled for the heading search of `flight` (scalars: no arrays to build)."""
+    dx, dy = x1 - x0, y1 - y0
+    dist = math.hypot(dx, dy) / radius
+    theta = math.atan2(dy, dx) if dist > 0 else 0.0
+    word, t, p, q = _shortest_word((start_heading - theta) % (2.0 * math.pi),
+                                   (end_heading - theta) % (2.0 * math.pi), dist)
+    return radius * (dist if word < 0 else t + p + q)
+
+
+@njit(cache=True)
+def _leg_lengths(poses: np.ndarray, radius: float) -> np.ndarray:
+    out = np.empty(poses.shape[0])
+    for i in range(poses.shape[0]):
+        x0, y0, h0, x1, y1, h1 = poses[i]
+        out[i] = dubins_leg(x0, y0, h0, x1, y1, h1, radius)
+    return out
 
 
 def dubins_length(start: np.ndarray, start_heading: np.ndarray | float, end: np.ndarray,
                   end_heading: np.ndarray | float, radius: float) -> np.ndarray:
     """Length of the shortest curvature-bounded path between poses (the straight distance
-    where no word exists, as in `dubins_path`), elementwise as `_words_between`."""
-    words, dist = _words_between(start, start_heading, end, end_heading, radius)
-    totals = words.sum(axis=1)
-    shortest = np.where(np.isnan(totals).all(axis=0), dist,
-                        np.where(np.isnan(totals), np.inf, totals).min(axis=0))
-    return radius * shortest
+    where no word exists, as in `dubins_path`), elementwise: points of shape (..., 2) and
+    headings broadcast against their leading shape (...)."""
+    start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    parts = np.broadcast_arrays(start[..., 0], start[..., 1],
+                                np.asarray(start_heading, dtype=float), end[..., 0],
+                                end[..., 1], np.asarray(end_heading, dtype=float))
+    poses = np.stack([np.ravel(part) for part in parts], axis=1)
+    return _leg_lengths(poses, float(radius)).reshape(parts[0].shape)
 
 
 def dubins_path(start: np.ndarray, start_heading: float, end: np.ndarray, end_heading: float,
@@ -80,13 +122,15 @@ def dubins_path(start: np.ndarray, start_heading: float, end: np.ndarray, end_he
     parts by their ends, arcs by chords within 1e-3 x radius. Includes both end points."""
     start = np.asarray(start, dtype=float)
     end = np.asarray(end, dtype=float)
-    words, _ = _words_between(start, start_heading, end, end_heading, radius)
-    totals = words.sum(axis=1)
-    if np.isnan(totals).all():  # numerically degenerate: fall back to a straight line
+    dx, dy = float(end[0] - start[0]), float(end[1] - start[1])
+    dist = math.hypot(dx, dy) / radius  # as `dubins_leg` computes it
+    theta = math.atan2(dy, dx) if dist > 0 else 0.0
+    choice, *lengths = _shortest_word((start_heading - theta) % (2.0 * math.pi),
+                                      (end_heading - theta) % (2.0 * math.pi), dist)
+    if choice < 0:  # numerically degenerate: fall back to a straight line
         return np.vstack([start, end])
-    choice = int(np.nanargmin(totals))
-    word, lengths = _WORDS[choice], words[choice].tolist()
-    points = [start]
+    word = _WORDS[choice]
+    pieces = [start[None]]
     position, heading = start.copy(), start_heading
     for move, length in zip(word, lengths, strict=True):
         if length <= 1e-12:
@@ -94,14 +138,15 @@ def dubins_path(start: np.ndarray, start_heading: float, end: np.ndarray, end_he
         if move == "S":
             position = position + radius * length * np.array([math.cos(heading),
                                                               math.sin(heading)])
-            points.append(position)
+            pieces.append(position[None])
             continue
         turn = 1.0 if move == "L" else -1.0
         centre = position + radius * np.array([-math.sin(heading), math.cos(heading)]) * turn
         start_angle = math.atan2(position[1] - centre[1], position[0] - centre[0])
         arc = circle_arc(centre, radius, start_angle, turn * length)
-        points.extend(arc[1:])
+        pieces.append(arc[1:])
         position = arc[-1]
         heading += turn * length
+    points = np.concatenate(pieces)
     points[-1] = end  # remove the rounding drift of the last sample
-    return np.vstack(points)
+    return points

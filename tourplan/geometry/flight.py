@@ -6,8 +6,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
-from .dubins import dubins_length, dubins_path
+from .dubins import dubins_leg, dubins_path
 from .polyline import circle_arc, drop_repeats
 
 __all__ = ["tour_path"]
@@ -98,35 +99,49 @@ def _shorter_headings(headings: list[float], free: list[int], departures: list[n
     such loops. Pose 0 is the start, pose i + 1 the entry of leg i; a loitered pose leaves
     with its loiter's heading, other poses with the heading they arrive with. A pose's legs
     depend only on its neighbours' headings, so the even and the odd poses are each updated
-    all at once (one array evaluation per half sweep)."""
+    all at once (compiled: `_descend_headings`)."""
     result = np.asarray(headings, dtype=float)
-    legs = len(arrivals)
-    start_points, end_points = np.asarray(departures), np.asarray(arrivals)
     loitered_pose = np.r_[False, np.asarray(loitered, dtype=bool)]  # per pose
     fixed_exit = np.r_[0.0, [h if h is not None else 0.0 for h in exit_headings]]
-    choices = 2 * math.pi * np.arange(_HEADING_CHOICES) / _HEADING_CHOICES
-    free_poses = np.asarray(free, dtype=int)
-    for _ in range(_HEADING_SWEEPS):
-        for parity in (0, 1):
-            poses = free_poses[free_poses % 2 == parity]
-            if not len(poses):
-                continue
-            leaving = np.where(loitered_pose, fixed_exit, result)  # heading each leg starts with
-            # The current heading first, so that it is kept on ties.
-            trial = np.c_[result[poses], np.broadcast_to(choices, (len(poses), len(choices)))]
-            total = np.zeros_like(trial)
-            into = poses > 0  # the leg arriving at the pose
-            if into.any():
-                legs_in = poses[into] - 1
-                total[into] += dubins_length(start_points[legs_in, None], leaving[legs_in, None],
-                                             end_points[legs_in, None], trial[into], radius)
-            out = (poses < legs) & ~loitered_pose[poses]  # the leg leaving with that heading
-            if out.any():
-                legs_out = poses[out]
-                total[out] += dubins_length(start_points[legs_out, None], trial[out],
-                                            end_points[legs_out, None],
-                                            result[legs_out + 1, None], radius)
-            best = total.argmin(axis=1)
-            better = total[np.arange(len(poses)), best] < total[:, 0] * (1 - 1e-9)
-            result[poses[better]] = trial[better, best[better]]
+    _descend_headings(result, np.asarray(free, dtype=np.int64),
+                      np.asarray(departures, dtype=float).reshape(-1, 2),
+                      np.asarray(arrivals, dtype=float).reshape(-1, 2), loitered_pose,
+                      fixed_exit, float(radius))
     return result.tolist()
+
+
+@njit(cache=True)
+def _descend_headings(result: np.ndarray, free: np.ndarray, departures: np.ndarray,
+                      arrivals: np.ndarray, loitered_pose: np.ndarray, fixed_exit: np.ndarray,
+                      radius: float) -> None:
+    """`_shorter_headings`' sweeps on `result` in place: each free pose tries its current
+    heading (first, so that ties keep it) and _HEADING_CHOICES directions, with the legs on
+    either side of it, the poses of one parity against the others' headings of before."""
+    legs = arrivals.shape[0]
+    leaving = np.empty(result.shape[0])
+    for _ in range(_HEADING_SWEEPS):
+        for parity in range(2):
+            for i in range(result.shape[0]):  # the heading each leg starts with
+                leaving[i] = fixed_exit[i] if loitered_pose[i] else result[i]
+            for pose in free:
+                if pose % 2 != parity:
+                    continue
+                best_total, best_heading, first = math.inf, result[pose], math.inf
+                for k in range(_HEADING_CHOICES + 1):
+                    heading = result[pose] if k == 0 else (
+                        2 * math.pi * (k - 1) / _HEADING_CHOICES)
+                    total = 0.0
+                    if pose > 0:  # the leg arriving at the pose
+                        a, b = departures[pose - 1], arrivals[pose - 1]
+                        total += dubins_leg(a[0], a[1], leaving[pose - 1], b[0], b[1],
+                                            heading, radius)
+                    if pose < legs and not loitered_pose[pose]:  # the leg leaving with it
+                        a, b = departures[pose], arrivals[pose]
+                        total += dubins_leg(a[0], a[1], heading, b[0], b[1],
+                                            result[pose + 1], radius)
+                    if k == 0:
+                        first = total
+                    if total < best_total:
+                        best_total, best_heading = total, heading
+                if best_total < first * (1 - 1e-9):
+                    result[pose] = best_heading

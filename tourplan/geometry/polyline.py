@@ -32,7 +32,10 @@ def circle_arc(centre: np.ndarray, radius: float, start_angle: float, sweep: flo
     spaced so the chords stay within 1e-3 x radius of the arc; includes both ends."""
     steps = max(1, math.ceil(abs(sweep) / CHORD_ANGLE - 1e-12))
     angles = start_angle + np.linspace(0.0, sweep, steps + 1)
-    return np.asarray(centre) + radius * np.c_[np.cos(angles), np.sin(angles)]
+    points = np.empty((steps + 1, 2))
+    points[:, 0] = centre[0] + radius * np.cos(angles)
+    points[:, 1] = centre[1] + radius * np.sin(angles)
+    return points
 
 
 def drop_repeats(points: np.ndarray) -> np.ndarray:

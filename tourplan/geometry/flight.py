@@ -99,7 +99,7 @@ def _shorter_headings(headings: list[float], free: list[int], departures: list[n
     such loops. Pose 0 is the start, pose i + 1 the entry of leg i; a loitered pose leaves
     with its loiter's heading, other poses with the heading they arrive with. A pose's legs
     depend only on its neighbours' headings, so the even and the odd poses are each updated
-    all at once (compiled: `_descend_headings`)."""
+    against the others' headings of before (compiled: `_descend_headings`)."""
     result = np.asarray(headings, dtype=float)
     loitered_pose = np.r_[False, np.asarray(loitered, dtype=bool)]  # per pose
     fixed_exit = np.r_[0.0, [h if h is not None else 0.0 for h in exit_headings]]

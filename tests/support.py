@@ -9,6 +9,7 @@ import pytest
 
 from tourplan import Mission
 from tourplan.bounds import lower_bound
+from tourplan.geometry import visibility_disks
 from tourplan.planner import PlannerParams
 from tourplan.planner.callbacks import PlanCallbacks
 from tourplan.planner.pipeline import _search
@@ -23,7 +24,8 @@ def plan_until_tick(mission: Mission, ticks: int):
     deadline cuts the search is then exact, the same on any machine."""
     counter = itertools.count()
     deadline = Deadline(ticks, clock=lambda: float(next(counter)))
-    return _search(mission, PlannerParams(), PlanCallbacks(), lower_bound(mission), deadline)
+    return _search(mission, PlannerParams(), PlanCallbacks(), lower_bound(mission),
+                   visibility_disks(mission), deadline)
 
 
 def check_plan(mission: Mission, result) -> None:

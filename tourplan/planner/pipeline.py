@@ -32,7 +32,7 @@ import numpy as np
 
 from ..bounds import LowerBound, lower_bound
 from ..errors import InfeasibleError
-from ..geometry import visibility_disks
+from ..geometry import Disks, visibility_disks
 from ..mission import MAX_COORDINATE, Mission, Sensor, Target, Vehicle
 from ..routing import Routes, RoutingProblem, solve_routing
 from ..stop import Deadline, OutOfTime, Stop
@@ -145,8 +145,11 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
     # loading the compiled kernels is charged to the search's clock.
     bound = lower_bound(mission)
     deadline = None if params.iterations is not None else Deadline(params.time_limit)
-    start = None if warm_start is None else _warm_plan(mission, warm_start, params, bound)
-    result = _search(mission, params, callbacks, bound, deadline, start)
+    callbacks.on_phase("visibility disks")
+    disks = visibility_disks(mission)
+    start = (None if warm_start is None
+             else _warm_plan(mission, warm_start, params, bound, disks))
+    result = _search(mission, params, callbacks, bound, disks, deadline, start)
     result = replace(result, solver=replace(result.solver, wall_s=time.perf_counter() - started))
     log.info("plan: t_f %.6g s, %.2f s", result.mission_time, result.solver.wall_s)
     callbacks.on_end(result.mission_time)
@@ -154,7 +157,7 @@ def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
 
 
 def _warm_plan(mission: Mission, paths: Mapping[str, np.ndarray], params: PlannerParams,
-               bound: LowerBound) -> Plan | None:
+               bound: LowerBound, disks: Disks) -> Plan | None:
     """The warm start's paths as a plan of this mission, or None (with a warning) where the
     integrator says they do not satisfy it. Raises InputError for paths of vehicles the
     mission does not have or that leave from elsewhere."""
@@ -168,12 +171,13 @@ def _warm_plan(mission: Mission, paths: Mapping[str, np.ndarray], params: Planne
         log.warning("the warm start does not satisfy this mission (%s); planning without it",
                     why)
         return None
-    disks = visibility_disks(mission)  # for the summary and pictures, as the search's plans
+    # The mission's clusters and disks, for the summary and pictures, as the search's plans.
     return replace(warm, clusters=disks.clusters, disk_radii=disks.radii.copy())
 
 
 def _search(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
-            bound: LowerBound, deadline: Deadline | None, start: Plan | None = None) -> Plan:
+            bound: LowerBound, disks: Disks, deadline: Deadline | None,
+            start: Plan | None = None) -> Plan:
     """The fastest plan `_trajectory` yields before it ends, before the deadline (armed by
     the first plan: that one is always waited for), or before Ctrl-C when the params keep the
     best on interrupt; `start` (a verified warm start) is the best until a faster one comes,
@@ -183,7 +187,7 @@ def _search(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
         callbacks.on_best(best.mission_time)
     interrupted = False
     try:
-        for candidate in _trajectory(mission, params, callbacks, bound, deadline):
+        for candidate in _trajectory(mission, params, callbacks, bound, disks, deadline):
             if best is not None and candidate.tours is best.tours:
                 best = candidate  # the same plan, its polish recorded
             elif best is None or candidate.mission_time < best.mission_time:
@@ -245,7 +249,8 @@ class _Lane:
 
 
 def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,
-                bound: LowerBound, deadline: Deadline | None) -> Iterator[Plan]:
+                bound: LowerBound, disks: Disks, deadline: Deadline | None
+                ) -> Iterator[Plan]:
     """Verified plans in the order one deterministic search finds them.
 
     The search is a set of routing lanes (one per cost factor; after the first rung, one per
@@ -263,8 +268,6 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
     either never gives a worse plan.
     It ends early once no lane can change and the polish has converged; it raises
     InfeasibleError when the first rung gives no plan."""
-    callbacks.on_phase("visibility disks")
-    disks = visibility_disks(mission)
     initial = initial_state(mission, disks.radii, params.loiter_radius)
     shrinks = _COST_SHRINKS if len(mission.targets) <= _SINGLE_VARIANT_ABOVE else (0.6,)
     lanes = [_Lane(mission, shrink, initial, disks.radii) for shrink in shrinks]

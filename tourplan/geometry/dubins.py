@@ -82,15 +82,26 @@ def _shortest_word(alpha: float, beta: float, d: float) -> tuple[int, float, flo
 
 
 @njit(cache=True)
-def dubins_leg(x0: float, y0: float, start_heading: float, x1: float, y1: float,
-               end_heading: float, radius: float) -> float:
-    """The length of one shortest curvature-bounded path (the straight distance where no word
-    exists), compiled for the heading search of `flight` (scalars: no arrays to build)."""
+def _shortest_between(x0: float, y0: float, start_heading: float, x1: float, y1: float,
+                      end_heading: float, radius: float
+                      ) -> tuple[int, float, float, float, float]:
+    """`_shortest_word` for two poses: the poses turned to their chord and scaled by the
+    radius; also returns the chord's length in radii."""
     dx, dy = x1 - x0, y1 - y0
     dist = math.hypot(dx, dy) / radius
     theta = math.atan2(dy, dx) if dist > 0 else 0.0
     word, t, p, q = _shortest_word((start_heading - theta) % (2.0 * math.pi),
                                    (end_heading - theta) % (2.0 * math.pi), dist)
+    return word, t, p, q, dist
+
+
+@njit(cache=True)
+def dubins_leg(x0: float, y0: float, start_heading: float, x1: float, y1: float,
+               end_heading: float, radius: float) -> float:
+    """The length of one shortest curvature-bounded path (the straight distance where no word
+    exists), compiled for the heading search of `flight` (scalars: no arrays to build)."""
+    word, t, p, q, dist = _shortest_between(x0, y0, start_heading, x1, y1, end_heading,
+                                            radius)
     return radius * (dist if word < 0 else t + p + q)
 
 
@@ -122,11 +133,9 @@ def dubins_path(start: np.ndarray, start_heading: float, end: np.ndarray, end_he
     parts by their ends, arcs by chords within 1e-3 x radius. Includes both end points."""
     start = np.asarray(start, dtype=float)
     end = np.asarray(end, dtype=float)
-    dx, dy = float(end[0] - start[0]), float(end[1] - start[1])
-    dist = math.hypot(dx, dy) / radius  # as `dubins_leg` computes it
-    theta = math.atan2(dy, dx) if dist > 0 else 0.0
-    choice, *lengths = _shortest_word((start_heading - theta) % (2.0 * math.pi),
-                                      (end_heading - theta) % (2.0 * math.pi), dist)
+    choice, *lengths, _ = _shortest_between(float(start[0]), float(start[1]),
+                                            float(start_heading), float(end[0]),
+                                            float(end[1]), float(end_heading), float(radius))
     if choice < 0:  # numerically degenerate: fall back to a straight line
         return np.vstack([start, end])
     word = _WORDS[choice]

@@ -14,14 +14,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .local_search import _NEIGHBOURS, _iterated_local_search, _xorshift
+from .local_search import _NEIGHBOURS, _iterated_local_search, random_below
 
 __all__ = ["compiled_round"]
-
-
-@njit(cache=True)
-def _below(state: np.ndarray, n: int) -> int:
-    return _xorshift(state) % max(1, n)
 
 
 @njit(cache=True)
@@ -105,11 +100,11 @@ def compiled_round(d: np.ndarray, service: np.ndarray, speeds: np.ndarray,
     visit x and its nearest visits, nearest first."""
     n = visits.shape[0]
     longest = np.argmax(times)
-    if sizes[longest] > 2 and _below(state, 2) == 0:
-        seed = paths[longest, 1 + _below(state, sizes[longest] - 2)]
+    if sizes[longest] > 2 and random_below(state, 2) == 0:
+        seed = paths[longest, 1 + random_below(state, sizes[longest] - 2)]
     else:
-        seed = visits[_below(state, n)]
-    count = 1 + _below(state, max(2, min(n // 8, 12)))
+        seed = visits[random_below(state, n)]
+    count = 1 + random_below(state, max(2, min(n // 8, 12)))
     removed = near[row_of[seed], :count].copy()
     gone = np.zeros(d.shape[0], dtype=np.bool_)
     gone[removed] = True
@@ -126,7 +121,7 @@ def compiled_round(d: np.ndarray, service: np.ndarray, speeds: np.ndarray,
             times[v] = _route_seconds(d, service, speeds[v], paths[v, :sizes[v]])
             touched[v] = True
     for t in range(count - 1, 0, -1):  # random insertion order
-        j = _below(state, t + 1)
+        j = random_below(state, t + 1)
         removed[t], removed[j] = removed[j], removed[t]
     for node in removed:
         touched[_insert(d, service, speeds, paths, sizes, times, node)] = True

@@ -352,8 +352,10 @@ def _iterated_local_search(costs: tuple, neigh: np.ndarray, path: np.ndarray,
     return current, rounds
 
 
+@njit(cache=True)
 def random_below(state: np.ndarray, n: int) -> int:
-    """A random integer in [0, n) from the xorshift state (0 when n < 1)."""
+    """A random integer in [0, n) from the xorshift state (0 when n < 1); compiled, so that
+    compiled searches draw from it too."""
     return _xorshift(state) % max(1, n)
 
 

@@ -12,6 +12,9 @@
    shrunk (or its loiter lengthened) and the tours are re-refined, until every target is
    satisfied; a plan that cannot be repaired raises InfeasibleError. Then disks of targets
    with a large surplus are grown while the plan stays verified and gets faster.
+5. The fastest plan has targets moved off its last vehicle to finish (`rebalance`), each
+   move re-refined, repaired and verified, kept only when the plan gets faster; up to 50
+   targets it is then polished on the information yields (`polish`).
 The reported mission time is always the verified one. No stage reads the clock: the search
 (`_trajectory`) continues its routing rung by rung and yields a verified plan at each, so an
 iteration budget runs the first rungs of any larger one, and a time limit (a `Deadline`) only
@@ -44,6 +47,7 @@ from .loiters import DiskState, assign_loiters, initial_state
 from .memory import check_memory
 from .params import PlannerParams
 from .polish import PolishResult, polish
+from .rebalance import Rebalanced, rebalance
 from .repair import grow_surplus, repair
 from .stats import PlannerStats
 from .tours import order_for_turning, refine_and_verify, tours_from_paths, use_approach_radii
@@ -85,6 +89,10 @@ _RACE_FROM_RUNG = 5
 _RACE_MARGIN = 0.03
 # Fleets up to this size also plan with every free-end vehicle left idle (`_idle_lanes`).
 _IDLE_TRIALS_UP_TO = 4
+# After each rung the fastest routed plan has targets moved between vehicles (`rebalance`),
+# one trial per iteration of the rung, at most REBALANCE_TRIALS: a trial verifies the whole
+# plan (30 ms at 200 targets), which the first rungs cannot afford many times.
+REBALANCE_TRIALS = 24
 
 
 def plan(mission: Mission, params: PlannerParams | None = None, *,
@@ -260,8 +268,9 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
     (the routes are a proxy of the verified cost, and a search that converges further on it
     can end slower: restarts keep finding other routes); above, slow lanes are retired
     instead (`_retire_slow_lanes`). After each rung every lane's routes are refined,
-    verified and repaired (once per distinct routing, `_Memo`), and from POLISH_FROM_RUNG on
-    the fastest routed plan so far is polished.
+    verified and repaired (once per distinct routing, `_Memo`); the fastest plan so far
+    before any polish has targets moved between vehicles (`rebalance`), and from
+    POLISH_FROM_RUNG on it is polished.
 
     Nothing here reads the clock: an iteration budget's plans are the first ones of any
     larger budget, and a time limit only decides where the same sequence is cut, so more of
@@ -273,7 +282,11 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
     lanes = [_Lane(mission, shrink, initial, disks.radii) for shrink in shrinks]
     memo = _Memo()
     polishing = params.polish and len(mission.targets) <= POLISH_MAX_TARGETS
-    routed: tuple[Plan, _Lane] | None = None  # the fastest plan before any polish
+    # The fastest routed plan (the lanes' race is run on it), its lane and its disks; and
+    # the fastest plan before any polish (routed or rebalanced), which is rebalanced further
+    # and polished.
+    routed: tuple[Plan, _Lane, DiskState] | None = None
+    leading: tuple[Plan, _Lane, DiskState] | None = None
     failure: InfeasibleError | None = None
     spent = 0
     for rung in iteration_ladder(params.iterations):
@@ -303,7 +316,7 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
                              bound=bound, solver=_stats(params, rung,
                                                         len(lanes) + len(restarts), variant))
             if routed is None or candidate.mission_time < routed[0].mission_time:
-                routed = (candidate, lane)
+                routed = (candidate, lane, variant.state)
             lane.latest = candidate.mission_time
             yield candidate
         if routed is None:
@@ -314,16 +327,24 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
         if rung == 1:
             lanes += _idle_lanes(mission, routed[1].shrink, params)
         spent = rung
+        if leading is None or routed[0].mission_time < leading[0].mission_time:
+            leading = routed
+        if len(mission.vehicles) > 1:
+            callbacks.on_phase(f"{_iterations(rung)}: moving targets between vehicles")
+            balanced = _rebalanced(mission, leading, min(REBALANCE_TRIALS, rung), stop, memo)
+            if balanced is not None:
+                leading = (balanced[0], leading[1], balanced[1])
+                yield balanced[0]
         polished = None
         if polishing and rung >= POLISH_FROM_RUNG:
             callbacks.on_phase(f"{_iterations(rung)}: polishing on the information yields")
-            polished = _polished(mission, routed[0], _polish_stop(stop, rung), memo)
+            polished = _polished(mission, leading[0], _polish_stop(stop, rung), memo)
             if polished.accepted and _within_range(polished.plan.tours):
                 yield replace(polished.plan, solver=replace(
-                    routed[0].solver, stage="polish", polish=polished.stats()))
+                    leading[0].solver, stage="polish", polish=polished.stats()))
             else:  # the same plan, with the record of what the polish did
-                yield replace(routed[0], solver=replace(routed[0].solver,
-                                                        polish=polished.stats()))
+                yield replace(leading[0], solver=replace(leading[0].solver,
+                                                         polish=polished.stats()))
         if all(lane.settled or lane.retired for lane in lanes) and (
                 not polishing or (polished is not None and not polished.budget_limited)):
             return
@@ -397,18 +418,40 @@ def _stats(params: PlannerParams, rung: int, lanes: int, variant: _Variant) -> P
 @dataclass
 class _Memo:
     """What the rungs of one trajectory share. No stage reads the clock, so refining and
-    repairing a routing result, and polishing a plan, are functions of their inputs: a lane
-    that routes as before reuses that work, and a polish that its budget did not cut short
-    (`PolishResult.budget_limited`) is what any larger one gives."""
+    repairing a routing result, rebalancing and polishing a plan are functions of their
+    inputs: a lane that routes as before reuses that work, and a rebalance or polish that its
+    budget did not cut short (`budget_limited`) is what any larger one gives."""
 
     variants: dict[tuple, _Variant] = field(default_factory=dict)
     polishes: dict[tuple, PolishResult] = field(default_factory=dict)
+    rebalanced: dict[tuple, tuple[int, Rebalanced]] = field(default_factory=dict)  # trials
 
 
 def _within_range(tours: list[Tour] | tuple[Tour, ...]) -> bool:
     """Whether every path stays within the coordinates the files accept: a plan that leaves
     them could be written but not read back (`verify` would refuse it)."""
     return all(np.abs(tour.points).max() <= MAX_COORDINATE for tour in tours)
+
+
+def _rebalanced(mission: Mission, leading: tuple[Plan, _Lane, DiskState], trials: int,
+                stop: Stop, memo: _Memo) -> tuple[Plan, DiskState] | None:
+    """The plan with targets moved between vehicles (`rebalance`, up to `trials` trials)
+    and its disks, or None when no move made it faster; an earlier rung's answer for the same
+    plan is reused where it is what this budget gives (see `_Memo`)."""
+    best, lane, state = leading
+    key = tuple((tour.vehicle_id, tour.points.tobytes()) for tour in best.tours)
+    known = memo.rebalanced.get(key)
+    if known is None or (known[0] < trials and known[1].budget_limited):
+        orders = [[mission.target_index[t] for t in tour.target_ids] for tour in best.tours]
+        memo.rebalanced[key] = (trials, rebalance(mission, orders, state, list(best.tours),
+                                                  best.verification, lane.pass_radii, stop,
+                                                  trials))
+    balanced = memo.rebalanced[key][1]
+    if not balanced.moves or not _within_range(balanced.tours):
+        return None
+    return replace(best, tours=tuple(balanced.tours), verification=balanced.result,
+                   disk_radii=balanced.state.radii.copy(),
+                   solver=replace(best.solver, stage="rebalance")), balanced.state
 
 
 def _polish_stop(stop: Stop, rung: int) -> Stop:

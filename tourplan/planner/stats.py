@@ -17,7 +17,7 @@ class PlannerStats:
     cost_shrink: the close-enough cost factor of the winning routing variant (None for a
     warm start); variants: how many were tried; routing: the winner's routing statistics;
     repairs / growth_rounds: the verify-and-repair rounds that shrank short disks and grew
-    surplus ones; stage: which stage (refine-and-repair, polish, warm start)
+    surplus ones; stage: which stage (refine-and-repair, rebalance, polish, warm start)
     produced the returned plan; rung: the rung of the search that produced it (see
     `iteration_ladder`); interrupted: Ctrl-C ended the run early (keep-best);
     confidence: the `--confidence` it was planned for, if any; polish: what the polish on the

@@ -1,0 +1,111 @@
+"""Rebalance: targets moved off the vehicle that ends last, each move kept only when the
+verified plan gets faster."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tourplan import Mission, Sensor, Target, Vehicle
+from tourplan.geometry import visibility_disks
+from tourplan.planner import plan
+from tourplan.planner.loiters import initial_state
+from tourplan.planner.rebalance import rebalance
+from tourplan.planner.repair import repair
+from tourplan.planner.tours import refine_and_verify
+from tourplan.stop import Stop
+
+
+def _pass(mission: Mission) -> np.ndarray:
+    return visibility_disks(mission).radii
+
+
+def _repaired(mission: Mission, orders: list[list[int]]):
+    """The orders refined and repaired until verified, as the planner carries a routing."""
+    pass_radii = visibility_disks(mission).radii
+    state = initial_state(mission, pass_radii, None)
+    tours, result = refine_and_verify(mission, orders, state)
+    while not result.satisfied.all():
+        repair(mission, state, result, pass_radii)
+        tours, result = refine_and_verify(mission, orders, state)
+    return state, tours, result
+
+
+def _lopsided() -> tuple[Mission, list[list[int]]]:
+    """Vehicle a (closed tour) is routed to every target, one of them beside b's start."""
+    targets = (Target("t0", 20.0, 0.0, k=2.0, info=1.0),
+               Target("t1", 20.0, 20.0, k=2.0, info=1.0),
+               Target("t2", 0.0, 20.0, k=2.0, info=1.0),
+               Target("far", 95.0, 5.0, k=2.0, info=1.0))
+    fleet = (Vehicle("a", 0.0, 0.0, speed=1.0, bandwidth=1.0, end=(0.0, 0.0)),
+             Vehicle("b", 100.0, 0.0, speed=1.0, bandwidth=1.0, end=(100.0, 0.0)))
+    return Mission(targets, fleet, Sensor.LOW_SNR), [[0, 3, 1, 2], []]
+
+
+def test_a_target_beside_an_idle_vehicle_moves_to_it():
+    mission, orders = _lopsided()
+    state, tours, result = _repaired(mission, orders)
+    balanced = rebalance(mission, orders, state, tours, result, _pass(mission),
+                         Stop(iterations=10))
+    assert balanced.moves >= 1 and balanced.result.ok
+    assert balanced.orders[1] == [3] and sorted(balanced.orders[0]) == [0, 1, 2]
+    assert balanced.result.mission_time < 0.8 * result.mission_time
+    # The tours are the refined tours of those orders in the repaired disks.
+    again = refine_and_verify(mission, balanced.orders, balanced.state)[1]
+    assert again.mission_time == pytest.approx(balanced.result.mission_time)
+
+
+def test_no_trial_budget_changes_nothing():
+    mission, orders = _lopsided()
+    state, tours, result = _repaired(mission, orders)
+    balanced = rebalance(mission, orders, state, tours, result, _pass(mission),
+                         Stop(iterations=10), trials=0)
+    assert balanced.moves == 0 and balanced.orders == orders
+    assert balanced.result is result and balanced.budget_limited
+
+
+def _random(seed: int, sensor: Sensor) -> Mission:
+    rng = np.random.default_rng(seed)
+    targets = tuple(Target(f"t{i}", *rng.uniform(0, 60, 2), k=float(rng.uniform(1, 6)),
+                           info=float(rng.uniform(0.5, 2))) for i in range(12))
+    fleet = (Vehicle("a", 0.0, 0.0, speed=1.0, bandwidth=1.0),
+             Vehicle("b", 60.0, 0.0, speed=1.5, bandwidth=0.8, end=(60.0, 0.0)),
+             Vehicle("c", 30.0, 60.0, speed=0.8, bandwidth=1.2, turn_radius=2.0))
+    return Mission(targets, fleet, sensor)
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("sensor", list(Sensor))
+def test_rebalancing_never_loses_a_target_or_time(seed, sensor):
+    """From a deliberately poor split (vehicle a routed to every target), every accepted move
+    keeps the plan verified and faster; every target stays on exactly one route, and the last
+    target of a's free-end route stays last."""
+    mission = _random(seed, sensor)
+    orders = [list(range(12)), [], []]
+    state, tours, result = _repaired(mission, orders)
+    balanced = rebalance(mission, orders, state, tours, result, _pass(mission),
+                         Stop(iterations=100))
+    assert balanced.result.ok
+    assert balanced.result.mission_time <= result.mission_time
+    assert sorted(j for order in balanced.orders for j in order) == list(range(12))
+    assert balanced.orders[0][-1] == 11
+    assert (balanced.moves > 0) == (balanced.result.mission_time < result.mission_time)
+    # Ended for want of a helpful move, it is what any larger budget gives (the planner's
+    # memo reuses it); cut by its budget, a larger one may go further, never back.
+    larger = rebalance(mission, orders, state, tours, result, _pass(mission),
+                       Stop(iterations=100), trials=2 * 24)
+    if not balanced.budget_limited:
+        assert larger.orders == balanced.orders
+    assert larger.result.mission_time <= balanced.result.mission_time
+
+
+def test_the_planner_reports_a_rebalanced_plan_as_verified():
+    """A plan whose best came from a move says so, and it verifies on its own."""
+    from tourplan.verification import verify
+
+    for seed in range(4):
+        mission = _random(seed, Sensor.LOW_SNR)
+        result = plan(mission, iterations=5, polish=False, seed=seed)
+        again = verify(mission, result.paths)
+        assert again.ok and again.mission_time == pytest.approx(result.mission_time)
+        assert result.solver.stage in ("refine-and-repair", "rebalance")

@@ -99,13 +99,20 @@ def test_rebalancing_never_loses_a_target_or_time(seed, sensor):
     assert larger.result.mission_time <= balanced.result.mission_time
 
 
-def test_the_planner_reports_a_rebalanced_plan_as_verified():
-    """A plan whose best came from a move says so, and it verifies on its own."""
+def test_the_planner_keeps_a_rebalanced_plan_only_verified_and_faster(monkeypatch):
+    """On 200 targets in one dense field (suite f's dense200 #0), two iterations already end
+    in a rebalanced plan: it verifies on its own, says which stage made it, and beats the
+    same search without rebalancing."""
+    from benchmarks.regimes_suite import family_mission
+    from tourplan.planner import pipeline
     from tourplan.verification import verify
 
-    for seed in range(4):
-        mission = _random(seed, Sensor.LOW_SNR)
-        result = plan(mission, iterations=5, polish=False, seed=seed)
-        again = verify(mission, result.paths)
-        assert again.ok and again.mission_time == pytest.approx(result.mission_time)
-        assert result.solver.stage in ("refine-and-repair", "rebalance")
+    mission = family_mission("dense200", 0)
+    balanced = plan(mission, iterations=2, seed=0)
+    assert balanced.solver.stage == "rebalance"
+    again = verify(mission, balanced.paths)
+    assert again.ok and again.mission_time == pytest.approx(balanced.mission_time)
+    monkeypatch.setattr(pipeline, "REBALANCE_TRIALS", 0)
+    routed = plan(mission, iterations=2, seed=0)
+    assert routed.solver.stage == "refine-and-repair"
+    assert balanced.mission_time < routed.mission_time

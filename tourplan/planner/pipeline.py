@@ -89,9 +89,10 @@ _RACE_FROM_RUNG = 5
 _RACE_MARGIN = 0.03
 # Fleets up to this size also plan with every free-end vehicle left idle (`_idle_lanes`).
 _IDLE_TRIALS_UP_TO = 4
-# After each rung the fastest routed plan has targets moved between vehicles (`rebalance`),
+# After each rung the fastest plan so far has targets moved between vehicles (`rebalance`),
 # one trial per iteration of the rung, at most REBALANCE_TRIALS: a trial verifies the whole
-# plan (30 ms at 200 targets), which the first rungs cannot afford many times.
+# plan (30 ms at 200 targets), which the first rungs cannot afford many times. On dense200
+# (suite f) 48 gave the same plans as 24: the moves that help run out before.
 REBALANCE_TRIALS = 24
 
 

@@ -86,7 +86,8 @@ def _trial(mission: Mission, orders: list[list[int]], state: DiskState, tours: l
            ) -> tuple[DiskState, list[Tour], Verification] | None:
     """The plan of `orders` (the `touched` routes re-refined, and repaired up to _REPAIRS
     rounds), or None unless it verifies with a t_f below `beat`. Repairs only shrink disks
-    and lengthen loiters, so a trial already slower than `beat` is given up at once."""
+    and lengthen loiters, which cannot shorten a refined tour (its turning points get less
+    room), so a trial already slower than `beat` is given up at once."""
     for round_ in range(_REPAIRS + 1):
         for v in sorted(touched):
             tours[v] = refined_tour(mission, mission.vehicles[v], orders[v], state)

@@ -91,8 +91,8 @@ _RACE_MARGIN = 0.03
 _IDLE_TRIALS_UP_TO = 4
 # After each rung the fastest plan so far has targets moved between vehicles (`rebalance`),
 # one trial per iteration of the rung, at most REBALANCE_TRIALS: a trial verifies the whole
-# plan (30 ms at 200 targets), which the first rungs cannot afford many times. On dense200
-# (suite f) 48 gave the same plans as 24: the moves that help run out before.
+# plan (30 ms at 200 targets), which the first rungs cannot afford many times. On suite f's
+# dense200 #0 (5 seeds at 10 s) 48 gave the same plans as 24: the helpful moves run out first.
 REBALANCE_TRIALS = 24
 
 

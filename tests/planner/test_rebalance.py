@@ -22,7 +22,7 @@ def _pass(mission: Mission) -> np.ndarray:
 
 def _repaired(mission: Mission, orders: list[list[int]]):
     """The orders refined and repaired until verified, as the planner carries a routing."""
-    pass_radii = visibility_disks(mission).radii
+    pass_radii = _pass(mission)
     state = initial_state(mission, pass_radii, None)
     tours, result = refine_and_verify(mission, orders, state)
     while not result.satisfied.all():

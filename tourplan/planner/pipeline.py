@@ -434,13 +434,18 @@ def _within_range(tours: list[Tour] | tuple[Tour, ...]) -> bool:
     return all(np.abs(tour.points).max() <= MAX_COORDINATE for tour in tours)
 
 
+def _tours_key(plan: Plan) -> tuple:
+    """The plan's paths as a memo key (`_Memo`)."""
+    return tuple((tour.vehicle_id, tour.points.tobytes()) for tour in plan.tours)
+
+
 def _rebalanced(mission: Mission, leading: tuple[Plan, _Lane, DiskState], trials: int,
                 stop: Stop, memo: _Memo) -> tuple[Plan, DiskState] | None:
     """The plan with targets moved between vehicles (`rebalance`, up to `trials` trials)
     and its disks, or None when no move made it faster; an earlier rung's answer for the same
     plan is reused where it is what this budget gives (see `_Memo`)."""
     best, lane, state = leading
-    key = tuple((tour.vehicle_id, tour.points.tobytes()) for tour in best.tours)
+    key = _tours_key(best)
     known = memo.rebalanced.get(key)
     if known is None or (known[0] < trials and known[1].budget_limited):
         orders = [[mission.target_index[t] for t in tour.target_ids] for tour in best.tours]
@@ -466,8 +471,7 @@ def _polish_stop(stop: Stop, rung: int) -> Stop:
 def _polished(mission: Mission, result: Plan, stop: Stop, memo: _Memo) -> PolishResult:
     """`polish`, or an earlier rung's polish of the same plan where that one is what this
     budget would give (see `_Memo`)."""
-    key = (tuple((tour.vehicle_id, tour.points.tobytes()) for tour in result.tours),
-           np.asarray(result.disk_radii).tobytes())
+    key = (_tours_key(result), np.asarray(result.disk_radii).tobytes())
     known = memo.polishes.get(key)
     if known is not None and not known.budget_limited:
         return known

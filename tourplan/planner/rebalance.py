@@ -120,19 +120,21 @@ def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
                      - np.hypot(*(stops[i] - stops[i + 2])))
                for i, j in enumerate(route)]
     fixed_last = fleet[slowest].end is None
+    # The other routes' stops and legs, the same for every target tried; a free end with no
+    # target takes none (its first would be its last, see above).
+    rings = {v: _stops(mission, v, orders[v]) for v, vehicle in enumerate(fleet)
+             if v != slowest and (vehicle.end is not None or orders[v])}
+    legs = {v: np.hypot(*(ring[1:] - ring[:-1]).T) for v, ring in rings.items()}
     moves = []
     for i in np.argsort(detours, kind="stable")[::-1]:
         j = route[int(i)]
         if state.loiter_sweep[j] > 0 or (fixed_last and i == len(route) - 1):
             continue
         best: tuple[float, int, int] | None = None
-        for v, vehicle in enumerate(fleet):
-            if v == slowest or (vehicle.end is None and not orders[v]):
-                continue  # a free end's first target would be its last (see above)
-            ring = _stops(mission, v, orders[v])
+        for v, ring in rings.items():
+            vehicle = fleet[v]
             inserted = (np.hypot(*(ring[:-1] - centres[j]).T)
-                        + np.hypot(*(ring[1:] - centres[j]).T)
-                        - np.hypot(*(ring[1:] - ring[:-1]).T))
+                        + np.hypot(*(ring[1:] - centres[j]).T) - legs[v])
             if vehicle.end is None:
                 inserted[-1] = np.inf  # after the last target of a free end (see above)
             at = int(np.argmin(inserted))

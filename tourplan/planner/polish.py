@@ -62,15 +62,16 @@ _SOLVE_ITERATIONS = 500
 _LEG_SMOOTHING = 1e-5
 # A leg-target pair enters the program when the leg is nearer the target than this many of
 # max(k_j, pass radius_j) or collects at least _PAIR_FLOOR of its requirement (elsewhere it
-# is dropped: the model then undercounts, which is safe); missions with few pairs keep all.
+# is dropped: the model then undercounts, which is safe). Keeping every pair of a 30-target,
+# 3-vehicle mission (about 1,000) made its Jacobian 5 times larger for the same polish.
 _PAIR_REACH = 6.0
 _PAIR_FLOOR = 1e-6
-_ALL_PAIRS = 20_000
 # Collected / required beyond about this much no longer moves the constraints (see _Program).
 _SATURATION = 10.0
 # Each solve keeps every point within this many length units (the input's t_f times the
 # fastest speed) of where it started: a trust region against Newton steps that would carry a
-# tour across the mission, from where IPOPT does not come back.
+# tour across the mission, from where IPOPT does not come back. The variables are the points'
+# displacements from the plan in units of this box (see _Program).
 _TRUST_BOX = 0.1
 _IPOPT = {"ipopt.hessian_approximation": "limited-memory", "ipopt.print_level": 0,
           "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-6,
@@ -281,8 +282,13 @@ class _Program:
         targets, k, required = mission.positions, mission.visibility, mission.required
         n = len(targets)
         self.time = plan.mission_time
+        # A variable is a turning point's displacement from the plan in units of the trust
+        # region (`scale` metres): IPOPT's steps and its limited-memory Hessian then start at
+        # the size of the moves the region allows, not at the mission's.
         self.length = self.time * max(v.speed for v in mission.vehicles)
-        self.origin = targets.mean(axis=0)
+        self.scale = _TRUST_BOX * self.length
+        self.anchors = np.array([p for layout in layouts
+                                 for p in layout.points[layout.free]]).reshape(-1, 2)
         gain = max(v.gain for v in mission.vehicles)
         radii = pass_radii(mission, gain)
         eps = regularisation(mission)
@@ -290,11 +296,10 @@ class _Program:
         count = sum(int(layout.free.sum()) for layout in layouts)
         z = ca.SX.sym("z", 2 * count)
         tau = ca.SX.sym("tau")
-        guess, slot = [], 0
+        slot = 0
         information = ca.SX.zeros(n)
         lengths = []
         self.fixed = np.zeros(n)
-        self._every_pair = n * sum(len(layout.points) + 1 for layout in layouts) <= _ALL_PAIRS
         for vehicle, layout in zip(mission.vehicles, layouts, strict=True):
             # Nodes along the tour: (entry, exit), symbolic where free, and their guesses.
             start = np.asarray(vehicle.start, dtype=float)
@@ -303,8 +308,7 @@ class _Program:
             length: object = 0.0
             for point, loiter in zip(layout.points, layout.loiters, strict=True):
                 if loiter is None:
-                    symbol = ca.DM(self.origin) + self.length * z[slot:slot + 2]
-                    guess.extend((point - self.origin) / self.length)
+                    symbol = ca.DM(point) + self.scale * z[slot:slot + 2]
                     slot += 2
                     nodes.append((symbol, symbol))
                     warm.append((point, point))
@@ -342,7 +346,7 @@ class _Program:
                     information[near.tolist()] += vehicle.gain * gathered
             lengths.append(length)
         x = ca.vertcat(z, tau)
-        self.x0 = np.r_[guess, 1.0]  # the model's times are the plan's (see `overhead`)
+        self.x0 = np.r_[np.zeros(2 * count), 1.0]  # the times are the plan's (`overhead`)
         self._lengths = ca.Function("lengths", [x], [ca.vertcat(*lengths)])
         # Metres the flown path has beyond the model's polyline (Dubins curves), per vehicle.
         extra = ca.SX.sym("extra", len(lengths))
@@ -368,8 +372,6 @@ class _Program:
                n: int) -> np.ndarray:
         """Targets whose yield along the leg a -> b enters the program (see _PAIR_REACH)."""
         everything = np.arange(n)
-        if self._every_pair:
-            return everything
         targets = self.mission.positions
         offset, step = targets - a, b - a
         along = np.clip(offset @ step / max(float(step @ step), 1e-300), 0.0, 1.0)
@@ -396,7 +398,7 @@ class _Program:
                 options["ipopt.max_wall_time"] = max_wall_time
             self._solvers[key] = ca.nlpsol("polish", "ipopt", self._nlp, options)
         solver = self._solvers[key]
-        box = np.r_[np.full(len(x0) - 1, _TRUST_BOX), np.inf]
+        box = np.r_[np.ones(len(x0) - 1), np.inf]
         self._stopper.stop = stop
         try:
             solution = solver(x0=x0, p=np.r_[correction, overhead], lbg=self.lbg, ubg=np.inf,
@@ -422,7 +424,7 @@ class _Program:
 
     def tours(self, x: np.ndarray, tours: tuple[Tour, ...]) -> list[Tour]:
         """The tours flown through the turning points at x (Dubins curves for a turn radius)."""
-        points = self.origin + self.length * x[:-1].reshape(-1, 2)
+        points = self.anchors + self.scale * x[:-1].reshape(-1, 2)
         result, slot = [], 0
         for vehicle, layout, tour in zip(self.mission.vehicles, self.layouts, tours,
                                          strict=True):

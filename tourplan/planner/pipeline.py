@@ -87,6 +87,9 @@ _RESTARTS_UP_TO = 50
 # lost a lane that found a plan 5 % faster later, hence only where restarts are off.
 _RACE_FROM_RUNG = 5
 _RACE_MARGIN = 0.03
+# An idle trial is raced too, against a wider margin: on 200 dense targets with two drones
+# its plans were 66-68 s against the fleet's 44-48 s, and the cost factors get its time.
+_IDLE_MARGIN = 0.15
 # Fleets up to this size also plan with every free-end vehicle left idle (`_idle_lanes`).
 _IDLE_TRIALS_UP_TO = 4
 # After each rung the fastest plan so far has targets moved between vehicles (`rebalance`),
@@ -324,7 +327,7 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
             assert failure is not None
             raise failure
         if len(mission.targets) > _RESTARTS_UP_TO and rung >= _RACE_FROM_RUNG:
-            _retire_slow_lanes(lanes, routed[0].mission_time)
+            _retire_slow_lanes(lanes, routed)
         if rung == 1:
             lanes += _idle_lanes(mission, routed[1].shrink, params)
         spent = rung
@@ -351,12 +354,18 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
             return
 
 
-def _retire_slow_lanes(lanes: list[_Lane], fastest: float) -> None:
+def _retire_slow_lanes(lanes: list[_Lane], routed: tuple[Plan, _Lane, DiskState]) -> None:
     """Stop continuing the cost-factor lanes whose last plan is more than _RACE_MARGIN slower
-    than `fastest` (a rule on the plans found, never on the clock: the trajectory stays
-    fixed). Idle trials are kept: they guard the plan against a vehicle that slows it."""
+    than the fastest routed plan (a rule on the plans found, never on the clock: the
+    trajectory stays fixed). The lane that found that plan goes on, whatever its last plan
+    (routing on a proxy can end a rung slower than an earlier one: retiring it for that
+    once left only idle trials running on 200 dense targets, stuck from rung 10 to 1,000 at
+    48.17 s, where the lane continued reached 44.62 s). Idle trials (they guard the plan
+    against a vehicle that slows it) are retired only when more than _IDLE_MARGIN slower."""
+    fastest, keep, _ = routed
     for lane in lanes:
-        if lane.idle is None and lane.latest > fastest * (1 + _RACE_MARGIN):
+        margin = _RACE_MARGIN if lane.idle is None else _IDLE_MARGIN
+        if lane is not keep and lane.latest > fastest.mission_time * (1 + margin):
             lane.retired = True
 
 

@@ -55,6 +55,23 @@ def test_a_target_beside_an_idle_vehicle_moves_to_it():
     assert again.mission_time == pytest.approx(balanced.result.mission_time)
 
 
+def test_crossed_targets_are_swapped_when_no_single_move_helps():
+    """Each vehicle is routed to the target beside the other's base: moving either target
+    alone makes its taker slower than the plan, so only the chain that hands the taker's own
+    target back (a swap) helps, and it cuts t_f several times."""
+    targets = (Target("near_b", 90.0, 10.0, k=2.0, info=1.0),
+               Target("near_a", 10.0, 10.0, k=2.0, info=1.0))
+    fleet = (Vehicle("a", 0.0, 0.0, speed=1.0, bandwidth=1.0, end=(0.0, 0.0)),
+             Vehicle("b", 100.0, 0.0, speed=1.0, bandwidth=1.0, end=(100.0, 0.0)))
+    mission = Mission(targets, fleet, Sensor.LOW_SNR)
+    orders = [[0], [1]]
+    state, tours, result = _repaired(mission, orders)
+    balanced = rebalance(mission, orders, state, tours, result, _pass(mission),
+                         Stop(iterations=10))
+    assert balanced.orders == [[1], [0]] and balanced.moves == 1 and balanced.result.ok
+    assert balanced.result.mission_time < 0.25 * result.mission_time
+
+
 def test_no_trial_budget_changes_nothing():
     mission, orders = _lopsided()
     state, tours, result = _repaired(mission, orders)

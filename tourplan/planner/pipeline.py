@@ -12,9 +12,9 @@
    shrunk (or its loiter lengthened) and the tours are re-refined, until every target is
    satisfied; a plan that cannot be repaired raises InfeasibleError. Then disks of targets
    with a large surplus are grown while the plan stays verified and gets faster.
-5. The fastest plan has targets moved off its last vehicle to finish (`rebalance`), each
-   move re-refined, repaired and verified, kept only when the plan gets faster; up to 50
-   targets it is then polished on the information yields (`polish`).
+5. The fastest plan has targets moved off its last vehicle to finish, singly or in chains
+   (`rebalance`), each move re-refined, repaired and verified, kept only when the plan gets
+   faster; up to 50 targets it is then polished on the information yields (`polish`).
 The reported mission time is always the verified one. No stage reads the clock: the search
 (`_trajectory`) continues its routing rung by rung and yields a verified plan at each, so an
 iteration budget runs the first rungs of any larger one, and a time limit (a `Deadline`) only
@@ -97,6 +97,10 @@ _IDLE_TRIALS_UP_TO = 4
 # plan (30 ms at 200 targets), which the first rungs cannot afford many times. On suite f's
 # dense200 #0 (5 seeds at 10 s) 48 gave the same plans as 24: the helpful moves run out first.
 REBALANCE_TRIALS = 24
+# Missions up to this size also try chains of moves (`rebalance`). On dense200 #0-3 at 10 s
+# (5 seeds, beside the code without them) their trials cost the search time: median t_f
+# 0.9-1.6 % slower; on 30 targets and fewer the plans were the same or faster.
+_CHAINS_UP_TO = 50
 
 
 def plan(mission: Mission, params: PlannerParams | None = None, *,
@@ -458,9 +462,9 @@ def _rebalanced(mission: Mission, leading: tuple[Plan, _Lane, DiskState], trials
     known = memo.rebalanced.get(key)
     if known is None or (known[0] < trials and known[1].budget_limited):
         orders = [[mission.target_index[t] for t in tour.target_ids] for tour in best.tours]
-        memo.rebalanced[key] = (trials, rebalance(mission, orders, state, list(best.tours),
-                                                  best.verification, lane.pass_radii, stop,
-                                                  trials))
+        memo.rebalanced[key] = (trials, rebalance(
+            mission, orders, state, list(best.tours), best.verification, lane.pass_radii, stop,
+            trials, chains=len(mission.targets) <= _CHAINS_UP_TO))
     balanced = memo.rebalanced[key][1]
     if not balanced.moves or not _within_range(balanced.tours):
         return None

@@ -4,8 +4,10 @@ Routing balances the fleet on close-enough costs, and repair then shrinks and gr
 without ever moving a target to another vehicle: the vehicle that ends last often carries a
 target that another vehicle, passing near it anyway, could take for less. Here the targets of
 the vehicle that ends last are tried one by one, the largest detour first, each moved to the
-cheapest place in the route of the vehicle that would then end earliest. A trial re-refines
-the two tours it touches and verifies the whole plan (information from every vehicle
+cheapest place in the route of the vehicle that would then end earliest. Where no vehicle has
+the time to take it, the move is tried as a chain: the vehicle that takes it hands one of its
+own targets on to a third vehicle or back (a swap), if the estimate says every vehicle then
+ends earlier. A trial re-refines the tours it touches and verifies the whole plan (information from every vehicle
 counts); targets it leaves short are repaired as after routing (their disks shrink, a few
 rounds, each re-refining the tours that serve them). A trial is kept only when the plan
 verifies and its t_f falls, and then the vehicle that ends last is looked at again. No clock
@@ -28,10 +30,16 @@ from .tours import refined_tour
 
 __all__ = ["Rebalanced", "rebalance"]
 
-# Trials per call: each costs two refinements and one verification of the whole plan, and
-# as many again for each repair round (at most _REPAIRS) of the targets it leaves short.
+# Trials per call: each costs two or three refinements and one verification of the whole
+# plan, and as many again for each repair round (at most _REPAIRS) of the targets it leaves
+# short.
 TRIALS = 24
 _REPAIRS = 3
+# Chains tried after the single moves, the best estimates first.
+_CHAINS = 8
+
+# One step of a move: (target, from vehicle, to vehicle, position in the new route).
+Step = tuple[int, int, int, int]
 
 
 @dataclass(frozen=True)
@@ -50,9 +58,10 @@ class Rebalanced:
 
 def rebalance(mission: Mission, orders: list[list[int]], state: DiskState, tours: list[Tour],
               result: Verification, pass_radii: np.ndarray, stop: Stop,
-              trials: int = TRIALS) -> Rebalanced:
-    """Up to `trials` single-target moves off the vehicle that ends last (see the module
-    docstring); loitered targets stay where they are (their circle belongs to the vehicle).
+              trials: int = TRIALS, *, chains: bool = True) -> Rebalanced:
+    """Up to `trials` moves off the vehicle that ends last, single or chained (see the module
+    docstring; `chains`: whether chains are tried); loitered targets stay where they are (their
+    circle belongs to the vehicle).
     `pass_radii`: the disks' radii before any repair, as `repair` takes them."""
     orders = [list(order) for order in orders]
     tours = list(tours)
@@ -60,15 +69,17 @@ def rebalance(mission: Mission, orders: list[list[int]], state: DiskState, tours
     limited = True
     while tried < trials:
         slowest = int(np.argmax(result.path_times))
-        for j, other, at in _candidates(mission, orders, state, result, slowest):
+        for move in _candidates(mission, orders, state, result, slowest, chains):
             if tried >= trials:
                 break
             stop.checkpoint()
             tried += 1
             trial_orders = [list(order) for order in orders]
-            trial_orders[slowest].remove(j)
-            trial_orders[other].insert(at, j)
-            trial = _trial(mission, trial_orders, state.copy(), list(tours), {slowest, other},
+            for j, source, destination, at in move:
+                trial_orders[source].remove(j)
+                trial_orders[destination].insert(at, j)
+            touched = {step[1] for step in move} | {step[2] for step in move}
+            trial = _trial(mission, trial_orders, state.copy(), list(tours), touched,
                            result.mission_time, pass_radii, stop)
             if trial is not None:
                 state, tours, result = trial
@@ -106,44 +117,98 @@ def _trial(mission: Mission, orders: list[list[int]], state: DiskState, tours: l
 
 
 def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
-                result: Verification, slowest: int) -> list[tuple[int, int, int]]:
-    """(target, vehicle, position) moves off `slowest`: its targets by detour between the
-    centres around them, largest first, each to the insertion that adds the least time to
-    another vehicle (over centre distances), where that vehicle would still end before the
-    current t_f. The last target of a free-end tour neither leaves nor joins one: its disk is
-    the head-on approach radius (`use_approach_radii`), which another stop would not have."""
-    centres = mission.positions
+                result: Verification, slowest: int, chains: bool) -> list[list[Step]]:
+    """Moves off `slowest`, estimated over centre distances: its targets by detour, largest
+    first, each to the insertion that adds the least time to another vehicle that would still
+    end before the current t_f; then, for the targets no vehicle has the time to take, up to
+    _CHAINS chains (the taker hands one of its targets on to a third vehicle or to `slowest`)
+    whose estimated ends are all before t_f, the earliest latest end first. The last target
+    of a free-end tour neither leaves nor joins one: its disk is the head-on approach radius
+    (`use_approach_radii`), which another stop would not have."""
     fleet = mission.vehicles
+    times, t_f = result.path_times, result.mission_time
     route = orders[slowest]
-    stops = _stops(mission, slowest, route)
-    detours = [float(np.hypot(*(stops[i] - centres[j])) + np.hypot(*(centres[j] - stops[i + 2]))
-                     - np.hypot(*(stops[i] - stops[i + 2])))
-               for i, j in enumerate(route)]
-    fixed_last = fleet[slowest].end is None
-    # The other routes' stops and legs, the same for every target tried; a free end with no
-    # target takes none (its first would be its last, see above).
-    rings = {v: _stops(mission, v, orders[v]) for v, vehicle in enumerate(fleet)
-             if v != slowest and (vehicle.end is not None or orders[v])}
-    legs = {v: np.hypot(*(ring[1:] - ring[:-1]).T) for v, ring in rings.items()}
-    moves = []
-    for i in np.argsort(detours, kind="stable")[::-1]:
+    # Vehicles that can take a target (a free end with no target takes none: its first would
+    # be its last, see above), with the cost of inserting any target anywhere in their routes.
+    takers = [v for v, vehicle in enumerate(fleet) if vehicle.end is not None or orders[v]]
+    rings = {v: _stops(mission, v, orders[v]) for v in takers}
+    detours = {v: _detours(mission, v, orders[v], state) for v in takers}
+    handing: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}  # v's targets into q
+    singles, chained_moves = [], []
+    for i in np.argsort(detours[slowest], kind="stable")[::-1]:
+        if not np.isfinite(detours[slowest][i]):
+            continue  # loitered, or a free end's last
         j = route[int(i)]
-        if state.loiter_sweep[j] > 0 or (fixed_last and i == len(route) - 1):
-            continue
+        left = float(times[slowest]) - detours[slowest][i] / fleet[slowest].speed
         best: tuple[float, int, int] | None = None
-        for v, ring in rings.items():
-            vehicle = fleet[v]
-            inserted = (np.hypot(*(ring[:-1] - centres[j]).T)
-                        + np.hypot(*(ring[1:] - centres[j]).T) - legs[v])
-            if vehicle.end is None:
-                inserted[-1] = np.inf  # after the last target of a free end (see above)
-            at = int(np.argmin(inserted))
-            ends = float(result.path_times[v]) + float(inserted[at]) / vehicle.speed
-            if ends < result.mission_time and (best is None or ends < best[0]):
-                best = (ends, v, at)
+        chained: tuple[float, list[Step]] | None = None
+        for v in takers:
+            if v == slowest:
+                continue
+            cost, at = _insertion(mission, v, rings[v], [j])
+            ends = float(times[v]) + float(cost[0]) / fleet[v].speed
+            if ends < t_f:
+                if best is None or ends < best[0]:
+                    best = (ends, v, int(at[0]))
+                continue
+            if not chains:
+                continue
+            # v has no time for j unless it hands on one of its own targets, k, to q.
+            handed = list(orders[v])
+            if not handed:
+                continue
+            ends_v = np.where(np.isfinite(detours[v]), ends - detours[v] / fleet[v].speed,
+                              np.inf)  # inf where k cannot leave
+            for q in takers:
+                if q == v:
+                    continue
+                if (v, q) not in handing:
+                    handing[v, q] = _insertion(mission, q, rings[q], handed)
+                cost_q, at_q = handing[v, q]
+                if q == slowest:  # a swap: slowest has lost j
+                    ends_q = left + cost_q / fleet[q].speed
+                    at_q = at_q - (at_q > i)
+                    worst = np.maximum(ends_v, ends_q)
+                else:
+                    ends_q = times[q] + cost_q / fleet[q].speed
+                    worst = np.maximum(np.maximum(ends_v, ends_q), left)
+                kk = int(np.argmin(worst))
+                if worst[kk] < t_f and (chained is None or worst[kk] < chained[0]):
+                    chained = (float(worst[kk]), [(j, slowest, v, int(at[0])),
+                                                  (handed[kk], v, q, int(at_q[kk]))])
         if best is not None:
-            moves.append((j, best[1], best[2]))
-    return moves
+            singles.append([(j, slowest, best[1], best[2])])
+        elif chained is not None:
+            chained_moves.append(chained)
+    chained_moves.sort(key=lambda chain: chain[0])
+    return singles + [steps for _, steps in chained_moves[:_CHAINS]]
+
+
+def _detours(mission: Mission, v: int, route: list[int], state: DiskState) -> np.ndarray:
+    """Metres saved by taking each target out of the route (between the centres around it);
+    inf where it cannot leave (loitered, or the last target of a free end)."""
+    stops = _stops(mission, v, route)
+    centres = stops[1:-1]
+    saved = (np.hypot(*(stops[:-2] - centres).T) + np.hypot(*(centres - stops[2:]).T)
+             - np.hypot(*(stops[:-2] - stops[2:]).T))
+    fixed = state.loiter_sweep[route] > 0 if route else np.zeros(0, dtype=bool)
+    if mission.vehicles[v].end is None and route:
+        fixed[-1] = True
+    return np.where(fixed, np.inf, saved)
+
+
+def _insertion(mission: Mission, v: int, ring: np.ndarray, targets: list[int]
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """For each target, the least metres it adds to vehicle v's route (stops `ring`) and the
+    position in the route where it does (never after a free end's last target)."""
+    centres = mission.positions[targets]
+    legs = np.hypot(*(ring[1:] - ring[:-1]).T)
+    added = (np.hypot(*(ring[None, :-1] - centres[:, None]).transpose(2, 0, 1))
+             + np.hypot(*(ring[None, 1:] - centres[:, None]).transpose(2, 0, 1)) - legs)
+    if mission.vehicles[v].end is None:
+        added[:, -1] = np.inf  # after the last target of a free end (see `_candidates`)
+    at = np.argmin(added, axis=1)
+    return added[np.arange(len(targets)), at], at
 
 
 def _stops(mission: Mission, v: int, route: list[int]) -> np.ndarray:

@@ -185,7 +185,7 @@ for family in ("loiters_mixed", "mixed_speeds", "turn_fixed_ends"):
     for sensor in Sensor:
         mission = family_mission(family, 0).replace(sensor=sensor)
         plan(mission, time_limit=0.3, seed=0)
-        plan(mission, iterations=2, seed=0)
+        plan(mission, iterations=10, seed=0)  # rung 10 polishes
 print(json.dumps(compiled))
 """
 
@@ -195,7 +195,7 @@ def test_nothing_compiles_inside_the_time_limit(tmp_path):
     a first run then spends its whole time limit searching, as a warm one does. In a new
     process with an empty numba cache (as on a fresh install), so that every kernel the
     warm-up missed would compile here: a writable array where the warm-up passed a read-only
-    one, a routing path (exact, search) or sensor it did not take."""
+    one, a routing path (exact, search), sensor or stage (the polish) it did not take."""
     import json
     import os
     import subprocess

@@ -38,6 +38,7 @@ from ..errors import InfeasibleError
 from ..geometry import Disks, visibility_disks
 from ..mission import MAX_COORDINATE, Mission, Sensor, Target, Vehicle
 from ..routing import Routes, RoutingProblem, solve_routing
+from ..sensing import segment_integrals
 from ..stop import Deadline, OutOfTime, Stop
 from ..tours import Plan, Tour, make_plan
 from ..verification import Verification, load_far_field_kernels, verify
@@ -137,8 +138,9 @@ def plan(mission: Mission, params: PlannerParams | None = None, *,
 def load_kernels() -> None:
     """Compile (first run after installing: about 20 s) or load from numba's cache every kernel
     a plan uses, by planning a small mission once per process, so that no search's clock is
-    spent on it: the first run plans as well as the second. The polish is left out: it is
-    CasADi, with nothing compiled ahead, and building its program there cost a second."""
+    spent on it: the first run plans as well as the second. The polish is left out (it is
+    CasADi, with nothing compiled ahead, and building its program there cost a second), all
+    but the segment integrals with which it picks the legs near each target."""
     ring = 2 * math.pi * np.arange(14) / 14
     targets = tuple(Target(f"t{i}", 100 * math.cos(a), 100 * math.sin(a), k=1.0, info=1.0)
                     for i, a in enumerate(ring))
@@ -148,6 +150,8 @@ def load_kernels() -> None:
         for mission in (Mission(targets, fleet, sensor), Mission(targets[:3], fleet, sensor)):
             warm = _plan(mission, PlannerParams(iterations=3, polish=False), PlanCallbacks())
             load_far_field_kernels(mission, warm.paths)
+        segment_integrals(sensor, np.zeros((1, 2)), np.ones((1, 2)), mission.positions,
+                          mission.visibility)
 
 
 def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,

@@ -63,3 +63,8 @@ def test_cli_compare_prints_both_and_draws_one_picture(tmp_path, capsys):
     assert (tmp_path / "cmp" / "comparison.png").stat().st_size > 10_000
     result = json.loads((tmp_path / "cmp" / "comparison.json").read_text())
     assert result["baseline"]["mission_time"] <= result["planner"]["mission_time"] * (1 + 1e-9)
+    # One verdict line: equal t_f (the reference kept the planner's tours) is said so.
+    planner, baseline = result["planner"]["mission_time"], result["baseline"]["mission_time"]
+    same = abs(planner - baseline) < 5e-6 * baseline
+    assert ("the baseline and the planner end at the same t_f" in out) == same
+    assert ("% faster than the planner" in out) == (not same)

@@ -362,9 +362,12 @@ def _compare_command(args: argparse.Namespace) -> int:
                      planner_time_limit=args.planner_time_limit,
                      planner_iterations=args.planner_iterations)
     print(table(("method", "t_f s", "satisfied", "verified", "wall time s"), result.rows()))
-    print(f"the baseline is {100 * result.gap:.3g} % faster than the planner"
-          if result.gap >= 0 else
-          f"the planner is {-100 * result.gap:.3g} % faster than the baseline")
+    if abs(result.gap) < 5e-6:  # below the table's last digit
+        print("the baseline and the planner end at the same t_f")
+    else:
+        print(f"the baseline is {100 * result.gap:.3g} % faster than the planner"
+              if result.gap > 0 else
+              f"the planner is {-100 * result.gap:.3g} % faster than the baseline")
     if args.out:
         with atomic_directory(args.out) as staging:
             (staging / "comparison.json").write_text(json.dumps({

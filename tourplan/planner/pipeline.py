@@ -100,7 +100,7 @@ _IDLE_TRIALS_UP_TO = 4
 REBALANCE_TRIALS = 24
 # Missions up to this size also try chains of moves (`rebalance`). On dense200 #0-3 at 10 s
 # (5 seeds, beside the code without them) their trials cost the search time: median t_f
-# 0.9-1.6 % slower; on 30 targets and fewer the plans were the same or faster.
+# 0.9-1.6 % slower; on 40 targets and fewer the plans were the same or faster.
 _CHAINS_UP_TO = 50
 
 

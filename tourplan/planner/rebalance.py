@@ -7,11 +7,12 @@ the vehicle that ends last are tried one by one, the largest detour first, each 
 cheapest place in the route of the vehicle that would then end earliest. Where no vehicle has
 the time to take it, the move is tried as a chain: the vehicle that takes it hands one of its
 own targets on to a third vehicle or back (a swap), if the estimate says every vehicle then
-ends earlier. A trial re-refines the tours it touches and verifies the whole plan (information from every vehicle
-counts); targets it leaves short are repaired as after routing (their disks shrink, a few
-rounds, each re-refining the tours that serve them). A trial is kept only when the plan
-verifies and its t_f falls, and then the vehicle that ends last is looked at again. No clock
-is read: the trials are a fixed sequence, each a checkpoint of the run's deadline.
+ends earlier. A trial re-refines the tours it touches and verifies the whole plan
+(information from every vehicle counts); targets it leaves short are repaired as after
+routing (their disks shrink, a few rounds, each re-refining the tours that serve them). A
+trial is kept only when the plan verifies and its t_f falls, and then the vehicle that ends
+last is looked at again. No clock is read: the trials are a fixed sequence, each a
+checkpoint of the run's deadline.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ from tourplan.planner.loiters import initial_state
 from tourplan.planner.pipeline import _IDLE_MARGIN, _RACE_MARGIN, _Lane, _retire_slow_lanes
 
 
-def _lanes() -> tuple[list[_Lane], Mission]:
+def _lanes() -> list[_Lane]:
     rng = np.random.default_rng(3)
     targets = tuple(Target(f"t{i}", *rng.uniform(0, 100, 2), k=4.0, info=1.0)
                     for i in range(6))
@@ -23,14 +23,14 @@ def _lanes() -> tuple[list[_Lane], Mission]:
     lanes = [_Lane(mission, shrink, state, radii) for shrink in (1.0, 0.6, 0.0)]
     alone = mission.replace(vehicles=fleet[:1])
     lanes.append(_Lane(alone, 0.6, initial_state(alone, radii, None), radii, idle=fleet[1]))
-    return lanes, mission
+    return lanes
 
 
 def test_the_lane_of_the_fastest_plan_goes_on_whatever_its_last_plan():
     """The lane that found the fastest routed plan is continued even when its last rung
     ended slower than the margin allows (routing on a proxy can do that); a lane that never
     found it is retired for the same lag, one within the margin is not."""
-    lanes, _ = _lanes()
+    lanes = _lanes()
     best = SimpleNamespace(mission_time=10.0)
     lanes[0].latest = 10.0 * (1 + 2 * _RACE_MARGIN)  # found the best plan, slower since
     lanes[1].latest = 10.0 * (1 + 2 * _RACE_MARGIN)
@@ -43,7 +43,7 @@ def test_the_lane_of_the_fastest_plan_goes_on_whatever_its_last_plan():
 def test_an_idle_trial_far_slower_than_the_fleet_is_retired():
     """An idle trial (the fleet without one vehicle) is kept while it might still beat the
     fleet's plan, and retired once it is more than _IDLE_MARGIN slower."""
-    lanes, _ = _lanes()
+    lanes = _lanes()
     best = SimpleNamespace(mission_time=10.0)
     for lane in lanes[:3]:
         lane.latest = 10.0

@@ -135,6 +135,13 @@ def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
     rings = {v: _stops(mission, v, orders[v]) for v in takers}
     detours = {v: _detours(mission, v, orders[v], state) for v in takers}
     handing: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}  # v's targets into q
+
+    def inserted(v: int, q: int) -> tuple[np.ndarray, np.ndarray]:
+        """`_insertion` of every target of v into q's route, computed once per call."""
+        if (v, q) not in handing:
+            handing[v, q] = _insertion(mission, q, rings[q], orders[v])
+        return handing[v, q]
+
     singles, chained_moves = [], []
     for i in np.argsort(detours[slowest], kind="stable")[::-1]:
         if not np.isfinite(detours[slowest][i]):
@@ -146,26 +153,21 @@ def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
         for v in takers:
             if v == slowest:
                 continue
-            cost, at = _insertion(mission, v, rings[v], [j])
-            ends = float(times[v]) + float(cost[0]) / fleet[v].speed
+            cost, at = inserted(slowest, v)
+            ends = float(times[v]) + float(cost[i]) / fleet[v].speed
             if ends < t_f:
                 if best is None or ends < best[0]:
-                    best = (ends, v, int(at[0]))
+                    best = (ends, v, int(at[i]))
                 continue
-            if not chains:
+            if not chains or not orders[v]:
                 continue
             # v has no time for j unless it hands on one of its own targets, k, to q.
-            handed = list(orders[v])
-            if not handed:
-                continue
             ends_v = np.where(np.isfinite(detours[v]), ends - detours[v] / fleet[v].speed,
                               np.inf)  # inf where k cannot leave
             for q in takers:
                 if q == v:
                     continue
-                if (v, q) not in handing:
-                    handing[v, q] = _insertion(mission, q, rings[q], handed)
-                cost_q, at_q = handing[v, q]
+                cost_q, at_q = inserted(v, q)
                 if q == slowest:  # a swap: slowest has lost j
                     ends_q = left + cost_q / fleet[q].speed
                     at_q = at_q - (at_q > i)
@@ -175,8 +177,8 @@ def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
                     worst = np.maximum(np.maximum(ends_v, ends_q), left)
                 kk = int(np.argmin(worst))
                 if worst[kk] < t_f and (chained is None or worst[kk] < chained[0]):
-                    chained = (float(worst[kk]), [(j, slowest, v, int(at[0])),
-                                                  (handed[kk], v, q, int(at_q[kk]))])
+                    chained = (float(worst[kk]), [(j, slowest, v, int(at[i])),
+                                                  (orders[v][kk], v, q, int(at_q[kk]))])
         if best is not None:
             singles.append([(j, slowest, best[1], best[2])])
         elif chained is not None:
@@ -192,7 +194,7 @@ def _detours(mission: Mission, v: int, route: list[int], state: DiskState) -> np
     centres = stops[1:-1]
     saved = (np.hypot(*(stops[:-2] - centres).T) + np.hypot(*(centres - stops[2:]).T)
              - np.hypot(*(stops[:-2] - stops[2:]).T))
-    fixed = state.loiter_sweep[route] > 0 if route else np.zeros(0, dtype=bool)
+    fixed = state.loiter_sweep[route] > 0
     if mission.vehicles[v].end is None and route:
         fixed[-1] = True
     return np.where(fixed, np.inf, saved)

@@ -147,11 +147,12 @@ def load_kernels() -> None:
     fleet = (Vehicle("a", 0.0, 0.0, 1.0, 1.0), Vehicle("b", 0.0, 1.0, 1.0, 1.0, turn_radius=1.0))
     for sensor in Sensor:
         # 14 targets: the search and the turn-radius tours; 3: the exact routes.
-        for mission in (Mission(targets, fleet, sensor), Mission(targets[:3], fleet, sensor)):
+        ring_mission = Mission(targets, fleet, sensor)
+        for mission in (ring_mission, Mission(targets[:3], fleet, sensor)):
             warm = _plan(mission, PlannerParams(iterations=3, polish=False), PlanCallbacks())
             load_far_field_kernels(mission, warm.paths)
-        segment_integrals(sensor, np.zeros((1, 2)), np.ones((1, 2)), mission.positions,
-                          mission.visibility)
+        segment_integrals(sensor, np.zeros((1, 2)), np.ones((1, 2)), ring_mission.positions,
+                          ring_mission.visibility)
 
 
 def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,

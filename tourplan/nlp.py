@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+from scipy import sparse
 
 from .geometry import pass_radii
 from .mission import Mission, Sensor
 from .stop import Stop
 
 __all__ = ["ca", "REGULARISATION", "regularisation", "sinc", "rate", "straight_information",
-           "arc_information", "StopCallback"]
+           "arc_information", "summed_yields", "StopCallback"]
 
 # eps_j / min(k_j, pass radius_j): the smoothing of the rate's r -> 0 singularity. A pass at
 # the pass radius then collects 1.5 eps^2/d^2 = 1.5e-4 less than the exact model says.
@@ -53,7 +54,8 @@ def rate(sensor: Sensor, px: ca.SX, py: ca.SX, targets: np.ndarray, k: np.ndarra
 
 
 def straight_information(sensor: Sensor, x0: ca.SX, y0: ca.SX, dx: ca.SX, dy: ca.SX,
-                         leg: ca.SX, targets: np.ndarray, k: np.ndarray, eps2: ca.SX) -> ca.SX:
+                         leg: ca.SX, targets: np.ndarray | ca.SX, k: np.ndarray | ca.SX,
+                         eps2: ca.SX) -> ca.SX:
     """Integral of the regularised rate (per unit bandwidth, in metres flown) along the leg
     from (x0, y0) by (dx, dy), |(dx, dy)| = leg > 0, about every target.
 
@@ -64,9 +66,10 @@ def straight_information(sensor: Sensor, x0: ca.SX, y0: ca.SX, dx: ca.SX, dy: ca
     rate's support, of width ~ max(D, k), then gets the points whatever the leg's length
     (legs much longer than a poorly visible target's pass radius), and the logarithmic
     peak at s = 0 is resolved; 8 points a side are within 1e-3 of the exact integral.
+    Targets and k are constants (arrays) or symbols (one target: `summed_yields`).
     """
     ux, uy = dx / leg, dy / leg
-    rx, ry = x0 - ca.DM(targets[:, 0]), y0 - ca.DM(targets[:, 1])
+    rx, ry = x0 - _constant(targets[:, 0]), y0 - _constant(targets[:, 1])
     s0 = rx * ux + ry * uy
     s1 = s0 + leg
     dd = (rx * uy - ry * ux) ** 2 + eps2
@@ -76,8 +79,8 @@ def straight_information(sensor: Sensor, x0: ca.SX, y0: ca.SX, dx: ca.SX, dy: ca
         def antiderivative(s: ca.SX) -> ca.SX:
             return s / (2 * dd * (dd + s * s)) + ca.atan(s / d) / (2 * dd * d)
 
-        return ca.DM(k**4) * (antiderivative(s1) - antiderivative(s0))
-    c = ca.sqrt(dd + ca.DM(k**2))
+        return _constant(k**4) * (antiderivative(s1) - antiderivative(s0))
+    c = ca.sqrt(dd + _constant(k**2))
     phi0, phi1 = ca.atan(s0 / c), ca.atan(s1 / c)
     closest = ca.fmin(ca.fmax(0.0, phi0), phi1)
     total = 0
@@ -87,8 +90,59 @@ def straight_information(sensor: Sensor, x0: ca.SX, y0: ca.SX, dx: ca.SX, dy: ca
             tangent = ca.tan(closest + span * t * t)
             r2 = dd + c * c * tangent * tangent
             total = total + sign * w * 2 * t * span * c * (1 + tangent * tangent) * ca.log1p(
-                ca.DM(k**4) / (r2 * r2))
+                _constant(k**4) / (r2 * r2))
     return total
+
+
+def _constant(value: np.ndarray | ca.SX) -> ca.DM | ca.SX:
+    return ca.DM(value) if isinstance(value, np.ndarray) else value
+
+
+def summed_yields(sensor: Sensor, ends: tuple[np.ndarray, sparse.csr_matrix],
+                  targets: np.ndarray, weights: sparse.csr_matrix,
+                  smoothing: float) -> ca.Function:
+    """z -> the information about each target summed over leg-target pairs, with its
+    Jacobian assembled from the pairs' gradients (a CasADi Function).
+
+    Pair p is a straight leg whose ends (x0, y0, x1, y1) are the affine map ends[0][4p:4p+4]
+    + ends[1][4p:4p+4] @ z of the variables, and one target (row p of `targets`: x, y, k,
+    eps^2); `weights` (targets x pairs) sums the pairs' yields per target, each times its
+    vehicle's gain. Legs are sqrt(dx^2 + dy^2 + smoothing^2) long.
+
+    Why not CasADi's own derivatives: on a dense mission every target sees most legs, so the
+    Jacobian is dense and AD needs a sweep per target through every pair (one expression of
+    200 targets x 100 legs took minutes to build). Here the chain rule is written out: each
+    pair's gradient in its 4 ends (one small function mapped over the pairs) scaled into the
+    sparse ends map, then summed by `weights`."""
+    pairs = len(targets)
+    e, t = ca.SX.sym("e", 4), ca.SX.sym("t", 4)
+    dx, dy = e[2] - e[0], e[3] - e[1]
+    leg = ca.sqrt(dx * dx + dy * dy + smoothing**2)
+    value = straight_information(sensor, e[0], e[1], dx, dy, leg, t[:2].T, t[2], t[3])
+    pair = ca.Function("pair_yield", [e, t], [value]).map(pairs)
+    gradient = ca.Function("pair_gradient", [e, t], [ca.gradient(value, e)]).map(pairs)
+    offset, matrix = ends
+    nz = matrix.shape[1]
+    z = ca.MX.sym("z", nz)
+    table = ca.DM(targets.T)
+    at = ca.reshape(ca.DM(offset) + ca.mtimes(_sparse_dm(matrix), z), 4, pairs)
+    summed = ca.mtimes(_sparse_dm(weights), pair(at, table).T)
+    # d yields / dz = W_4 diag(vec(gradients)) M, with W_4 = `weights` repeated per end.
+    spread = _sparse_dm(sparse.kron(weights, np.ones((1, 4)), format="csr"))
+    jz, jout = ca.MX.sym("z", nz), ca.MX.sym("out", summed.shape[0])
+    jat = ca.reshape(ca.DM(offset) + ca.mtimes(_sparse_dm(matrix), jz), 4, pairs)
+    slopes = ca.vec(gradient(jat, table))
+    jacobian = ca.mtimes(ca.mtimes(spread, ca.diag(slopes)), _sparse_dm(matrix))
+    custom = ca.Function("jac_yields", [jz, jout], [jacobian])
+    return ca.Function("yields", [z], [summed], {"custom_jacobian": custom, "jac_penalty": 0})
+
+
+def _sparse_dm(matrix: sparse.spmatrix) -> ca.DM:
+    """A scipy sparse matrix as a CasADi sparse DM (same pattern)."""
+    csc = sparse.csc_matrix(matrix)
+    csc.sort_indices()
+    pattern = ca.Sparsity(csc.shape[0], csc.shape[1], csc.indptr.tolist(), csc.indices.tolist())
+    return ca.DM(pattern, csc.data.tolist())
 
 
 def arc_information(sensor: Sensor, x0: ca.SX, y0: ca.SX, heading: ca.SX, turn: ca.SX,

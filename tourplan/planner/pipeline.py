@@ -66,14 +66,16 @@ _SINGLE_VARIANT_ABOVE = 400
 # depends on the mission (5-7 % apart in t_f on the shipped examples), so small missions try
 # several and keep the fastest verified plan.
 _COST_SHRINKS = (1.0, 0.6, 0.3, 0.0)
-# The polish (an NLP over every turning point) is for missions up to this size: building the
-# program alone (CasADi, every target against every leg) took minutes at 200 targets, which
-# no time limit can afford, and at 500 targets IPOPT found nothing in 60 s.
+# The polish (an NLP over every turning point) is for missions up to this size. With the
+# Jacobian written out (`tourplan.nlp.summed_yields`) its program and solver take 2.2 s to
+# build at 200 dense targets (before: minutes), but each IPOPT iteration takes 0.12 s there
+# (38,000 leg-target pairs) and 500 of them 55-61 s: t_f x 0.939 on two rung-10 plans, but
+# not within a 10 s limit, whose routing reaches rung 1,000 on the same missions.
 POLISH_MAX_TARGETS = 50
 POLISH_ITERATIONS_PER_ITERATION = 10
-# The polish begins at this rung: building its program is a fixed cost (1.2 s on a dense
-# 40-target mission) that 10 or 50 IPOPT iterations did not repay there (no gain; 200 gave
-# -2.4 %), and the routes of the first rungs are still changing.
+# The polish begins at this rung: 10 or 50 IPOPT iterations gave no gain on a dense
+# 40-target mission (200 gave -2.4 %), and the routes of the first rungs are still changing.
+# (Measured when building the program cost 1.2 s there; it now costs 0.1 s.)
 POLISH_FROM_RUNG = 10
 POLISH_MAX_ITERATIONS = 1500
 # Routing rounds (ruin-and-recreate; OR-Tools gets a tenth as its solution limit) per planner

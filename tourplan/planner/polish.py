@@ -11,7 +11,7 @@ nonlinear program whose constraints are the information itself:
                c_j * sum_v gain_v * I_vj >= 1 + margin  (I_vj / required_j, all legs of all
                                                          vehicles: shared passes count)
 
-with the yields of `tourplan.nlp.straight_information` (exact derivatives, the rate's r -> 0
+with the yields of `tourplan.nlp.summed_yields` (exact derivatives, the rate's r -> 0
 singularity smoothed at eps_j = REGULARISATION x min(k_j, pass radius_j), as the baseline
 does), saturated in logarithms (see _Program), solved by IPOPT with a limited-memory Hessian
 inside a trust region, from the planner's points. Loiters stay fixed circles whose length and
@@ -32,10 +32,11 @@ import time
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
+from scipy import sparse
 
 from ..geometry import circle_arc, loiter_runs, pass_radii, path_length, tour_path
 from ..mission import Mission
-from ..nlp import StopCallback, ca, regularisation, straight_information
+from ..nlp import StopCallback, ca, regularisation, summed_yields
 from ..sensing import segment_integrals
 from ..stop import Stop
 from ..tours import Plan, Tour, make_plan
@@ -61,9 +62,10 @@ _SOLVE_ITERATIONS = 500
 # two points merge (one pass serving two targets), and off by delta at most.
 _LEG_SMOOTHING = 1e-5
 # A leg-target pair enters the program when the leg is nearer the target than this many of
-# max(k_j, pass radius_j) or collects at least _PAIR_FLOOR of its requirement (elsewhere it
-# is dropped: the model then undercounts, which is safe). Keeping every pair of a 30-target,
-# 3-vehicle mission (about 1,000) made its Jacobian 5 times larger for the same polish.
+# max(k_j, pass radius_j) or collects at least _PAIR_FLOOR of its requirement; elsewhere its
+# yield at the plan's points is a constant (the far field). Keeping every pair of a
+# 30-target, 3-vehicle mission (about 1,000) made its Jacobian 5 times larger for the same
+# polish.
 _PAIR_REACH = 6.0
 _PAIR_FLOOR = 1e-6
 # Collected / required beyond about this much no longer moves the constraints (see _Program).
@@ -77,7 +79,10 @@ _IPOPT = {"ipopt.hessian_approximation": "limited-memory", "ipopt.print_level": 
           "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-6,
           "ipopt.constr_viol_tol": 1e-9, "ipopt.acceptable_tol": 1.0,
           "ipopt.acceptable_iter": 10, "ipopt.acceptable_obj_change_tol": 1e-5,
-          "ipopt.acceptable_constr_viol_tol": 1e-5}
+          "ipopt.acceptable_constr_viol_tol": 1e-5,
+          # The constraints' Jacobian in one pass of the yields' own (`summed_yields`): in
+          # CasADi's default chunks of 64 directions it was assembled 7 times an iteration.
+          "oracle_options": {"max_num_dir": 4096}}
 
 
 @dataclass(frozen=True)
@@ -294,66 +299,66 @@ class _Program:
         eps = regularisation(mission)
         reach = _PAIR_REACH * np.maximum(k, radii)
         count = sum(int(layout.free.sum()) for layout in layouts)
-        z = ca.SX.sym("z", 2 * count)
-        tau = ca.SX.sym("tau")
+        z = ca.MX.sym("z", 2 * count)
+        tau = ca.MX.sym("tau")
         slot = 0
-        information = ca.SX.zeros(n)
         lengths = []
         self.fixed = np.zeros(n)
+        smoothing = _LEG_SMOOTHING * self.length
+        # The leg-target pairs of the yields: each leg's ends as (constant, slot or -1).
+        pair_legs: list[tuple[tuple[np.ndarray, int], tuple[np.ndarray, int]]] = []
+        pair_targets: list[np.ndarray] = []
+        pair_gains: list[np.ndarray] = []
         for vehicle, layout in zip(mission.vehicles, layouts, strict=True):
-            # Nodes along the tour: (entry, exit), symbolic where free, and their guesses.
+            # Nodes along the tour: (entry, exit) as (point, its slot: -1 where fixed).
             start = np.asarray(vehicle.start, dtype=float)
-            nodes: list[tuple[object, object]] = [(start, start)]
-            warm = [(start, start)]
+            nodes: list[tuple[tuple[np.ndarray, int], tuple[np.ndarray, int]]] = [
+                ((start, -1), (start, -1))]
             length: object = 0.0
             for point, loiter in zip(layout.points, layout.loiters, strict=True):
                 if loiter is None:
-                    symbol = ca.DM(point) + self.scale * z[slot:slot + 2]
-                    slot += 2
-                    nodes.append((symbol, symbol))
-                    warm.append((point, point))
+                    nodes.append(((point, slot), (point, slot)))
+                    slot += 1
                     continue
                 centre, radius, sweep = loiter
                 arc = circle_arc(centre, radius, math.atan2(*(point - centre)[::-1]), sweep)
                 length = length + path_length(arc)
                 self.fixed += collected_information(mission.sensor, arc, vehicle.gain,
                                                     targets, k)
-                nodes.append((arc[0], arc[-1]))
-                warm.append((arc[0], arc[-1]))
+                nodes.append(((arc[0], -1), (arc[-1], -1)))
             if vehicle.end is not None:
                 end = np.asarray(vehicle.end, dtype=float)
-                nodes.append((end, end))
-                warm.append((end, end))
+                nodes.append(((end, -1), (end, -1)))
             for leg in range(len(nodes) - 1):
-                a, b = nodes[leg][1], nodes[leg + 1][0]
-                if isinstance(a, np.ndarray) and isinstance(b, np.ndarray):
+                (a, a_slot), (b, b_slot) = nodes[leg][1], nodes[leg + 1][0]
+                if a_slot < 0 and b_slot < 0:
                     length = length + float(np.hypot(*(b - a)))
                     self.fixed += collected_information(mission.sensor, np.vstack([a, b]),
                                                         vehicle.gain, targets, k)
                     continue
-                dx, dy = b[0] - a[0], b[1] - a[1]
-                leg_length = ca.sqrt(dx * dx + dy * dy + (_LEG_SMOOTHING * self.length) ** 2)
-                length = length + leg_length
+                ends = [self._point(z, a, a_slot), self._point(z, b, b_slot)]
+                dx, dy = ends[1][0] - ends[0][0], ends[1][1] - ends[0][1]
+                length = length + ca.sqrt(dx * dx + dy * dy + smoothing**2)
                 if stop is not None and stop.clocked and stop.remaining_seconds() <= 0:
                     raise _OutOfTime
                 if stop is not None:
                     stop.checkpoint()
-                near = self._pairs(warm[leg][1], warm[leg + 1][0], reach, vehicle.gain, n)
-                if len(near):
-                    gathered = straight_information(mission.sensor, a[0], a[1], dx, dy,
-                                                    leg_length, targets[near], k[near],
-                                                    ca.DM(eps[near] ** 2))
-                    information[near.tolist()] += vehicle.gain * gathered
+                near = self._pairs(a, b, reach, vehicle.gain, n)
+                pair_legs.extend([((a, a_slot), (b, b_slot))] * len(near))
+                pair_targets.append(near)
+                pair_gains.append(np.full(len(near), vehicle.gain))
             lengths.append(length)
+        information = self._yields(z, count, pair_legs, pair_targets, pair_gains, eps,
+                                   smoothing)
         x = ca.vertcat(z, tau)
         self.x0 = np.r_[np.zeros(2 * count), 1.0]  # the times are the plan's (`overhead`)
         self._lengths = ca.Function("lengths", [x], [ca.vertcat(*lengths)])
         # Metres the flown path has beyond the model's polyline (Dubins curves), per vehicle.
-        extra = ca.SX.sym("extra", len(lengths))
+        extra = ca.MX.sym("extra", len(lengths))
         times = [(length + extra[v]) / vehicle.speed / self.time
                  for v, (length, vehicle) in enumerate(zip(lengths, mission.vehicles,
                                                            strict=True))]
-        self.correction = ca.SX.sym("c", n)
+        self.correction = ca.MX.sym("c", n)
         share = (information + ca.DM(self.fixed)) / ca.DM(required)
         self._collected = ca.Function("collected", [x], [share * ca.DM(required)])
         # Saturated, in logarithms: a target passed very close collects 1e5 times its
@@ -368,17 +373,54 @@ class _Program:
         self._stopper = StopCallback(self._nlp)
         self._solvers: dict[tuple[int, float | None], ca.Function] = {}
 
+    def _point(self, z: ca.MX, point: np.ndarray, slot: int) -> ca.MX:
+        """A node of a tour: its variables where free (slot >= 0), else the point."""
+        if slot < 0:
+            return ca.DM(point)
+        return ca.DM(self.anchors[slot]) + self.scale * z[2 * slot:2 * slot + 2]
+
+    def _yields(self, z: ca.MX, count: int, legs: list, targets: list[np.ndarray],
+                gains: list[np.ndarray], eps: np.ndarray, smoothing: float) -> ca.MX:
+        """The information the free legs collect about each target (`summed_yields`)."""
+        n = len(self.mission.targets)
+        near = np.concatenate(targets) if targets else np.zeros(0, dtype=int)
+        if not len(near):
+            return ca.MX.zeros(n)
+        offset = np.empty(4 * len(near))
+        rows, cols = [], []
+        for p, ends in enumerate(legs):
+            for side, (point, slot) in enumerate(ends):
+                for axis in (0, 1):
+                    at = 4 * p + 2 * side + axis
+                    if slot < 0:
+                        offset[at] = point[axis]
+                    else:
+                        offset[at] = self.anchors[slot, axis]
+                        rows.append(at)
+                        cols.append(2 * slot + axis)
+        matrix = sparse.csr_matrix((np.full(len(rows), self.scale), (rows, cols)),
+                                   shape=(4 * len(near), 2 * count))
+        table = np.column_stack([self.mission.positions[near], self.mission.visibility[near],
+                                 eps[near] ** 2])
+        weights = sparse.csr_matrix((np.concatenate(gains), (near, np.arange(len(near)))),
+                                    shape=(n, len(near)))
+        yields = summed_yields(self.mission.sensor, (offset, matrix), table, weights,
+                               smoothing)
+        return yields(z)
+
     def _pairs(self, a: np.ndarray, b: np.ndarray, reach: np.ndarray, gain: float,
                n: int) -> np.ndarray:
-        """Targets whose yield along the leg a -> b enters the program (see _PAIR_REACH)."""
-        everything = np.arange(n)
+        """Targets whose yield along the leg a -> b enters the program (see _PAIR_REACH);
+        the others' yields at the plan's points are added to the constant `fixed`."""
         targets = self.mission.positions
         offset, step = targets - a, b - a
         along = np.clip(offset @ step / max(float(step @ step), 1e-300), 0.0, 1.0)
         distance = np.hypot(*(offset - along[:, None] * step).T)
-        share = gain * segment_integrals(self.mission.sensor, a, b, targets,
-                                         self.mission.visibility)[0] / self.mission.required
-        return everything[(distance <= reach) | (share >= _PAIR_FLOOR)]
+        collected = gain * segment_integrals(self.mission.sensor, a, b, targets,
+                                             self.mission.visibility)[0]
+        near = (distance <= reach) | (collected >= _PAIR_FLOOR * self.mission.required)
+        self.fixed[~near] += collected[~near]
+        return np.flatnonzero(near)
 
     def solve(self, x0: np.ndarray, correction: np.ndarray, overhead: np.ndarray, *,
               max_iter: int, max_wall_time: float | None,

@@ -127,12 +127,22 @@ def summed_yields(sensor: Sensor, ends: tuple[np.ndarray, sparse.csr_matrix],
     table = ca.DM(targets.T)
     at = ca.reshape(ca.DM(offset) + ca.mtimes(_sparse_dm(matrix), z), 4, pairs)
     summed = ca.mtimes(_sparse_dm(weights), pair(at, table).T)
-    # d yields / dz = W_4 diag(vec(gradients)) M, with W_4 = `weights` repeated per end.
-    spread = _sparse_dm(sparse.kron(weights, np.ones((1, 4)), format="csr"))
+    # d yields_j / dz_c = sum over the pairs p of j and their ends e that move with z_c of
+    # weight_jp * M_(4p+e, c) * gradient_pe: the Jacobian's nonzeros are a constant sparse
+    # matrix times the pairs' gradients.
+    moving = sparse.coo_matrix(matrix)
+    pair_of = moving.row // 4
+    summing = sparse.csc_matrix(weights)  # one nonzero a column: the pair's target, gain
+    target_of = summing.indices[summing.indptr[pair_of]]
+    n = weights.shape[0]
+    keys, place = np.unique(moving.col * n + target_of, return_inverse=True)
+    assembly = sparse.csr_matrix((summing.data[summing.indptr[pair_of]] * moving.data,
+                                  (place, moving.row)), shape=(len(keys), 4 * pairs))
+    pattern = ca.Sparsity.triplet(n, nz, (keys % n).tolist(), (keys // n).tolist())
     jz, jout = ca.MX.sym("z", nz), ca.MX.sym("out", summed.shape[0])
     jat = ca.reshape(ca.DM(offset) + ca.mtimes(_sparse_dm(matrix), jz), 4, pairs)
     slopes = ca.vec(gradient(jat, table))
-    jacobian = ca.mtimes(ca.mtimes(spread, ca.diag(slopes)), _sparse_dm(matrix))
+    jacobian = ca.MX(pattern, ca.mtimes(_sparse_dm(assembly), slopes))
     custom = ca.Function("jac_yields", [jz, jout], [jacobian])
     return ca.Function("yields", [z], [summed], {"custom_jacobian": custom, "jac_penalty": 0})
 

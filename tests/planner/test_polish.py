@@ -152,3 +152,29 @@ def test_a_clock_that_runs_out_stops_the_program_being_built():
     result = polish(mission, before, stop=spent)
     assert result.status == "out of time while building the program"
     assert result.plan is before and not result.accepted and result.solves == 0
+
+
+def test_a_plan_polished_again_goes_on_from_its_last_polish(monkeypatch):
+    """The planner polishes its leading plan at every rung from 10 on; while the same plan
+    leads, a polish its budget cut short is continued from where it ended, not repeated
+    from the plan: the second polish starts from the first one's plan, never ends slower
+    than it, and the record counts both."""
+    from tourplan.planner import pipeline
+
+    mission = dense_mission()
+    routed = plan(mission, iterations=5, seed=0, polish=False)
+    inputs = []
+
+    def recorded(mission, start, *, stop):
+        inputs.append(start)
+        return polish(mission, start, stop=stop)
+
+    monkeypatch.setattr(pipeline, "polish", recorded)
+    memo = pipeline._Memo()
+    first = pipeline._polished(mission, routed, Stop(iterations=50), memo)
+    assert first.accepted and first.budget_limited and inputs == [routed]
+    second = pipeline._polished(mission, routed, Stop(iterations=100), memo)
+    assert inputs[1] is first.plan
+    assert second.accepted and second.plan.ok
+    assert second.plan.mission_time <= first.plan.mission_time < routed.mission_time
+    assert second.t_f_before == routed.mission_time and second.iterations > first.iterations

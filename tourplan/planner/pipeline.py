@@ -490,12 +490,21 @@ def _polish_stop(stop: Stop, rung: int) -> Stop:
 
 def _polished(mission: Mission, result: Plan, stop: Stop, memo: _Memo) -> PolishResult:
     """`polish`, or an earlier rung's polish of the same plan where that one is what this
-    budget would give (see `_Memo`)."""
+    budget would give (see `_Memo`). Where the earlier polish was cut short by its budget and
+    was accepted, this one goes on from its plan rather than from `result` again, so that a
+    plan leading for several rungs is polished further at each, not from scratch."""
     key = (_tours_key(result), np.asarray(result.disk_radii).tobytes())
     known = memo.polishes.get(key)
     if known is not None and not known.budget_limited:
         return known
-    polished = polish(mission, result, stop=stop)
+    if known is None or not known.accepted:
+        polished = polish(mission, result, stop=stop)
+    else:
+        further = polish(mission, known.plan, stop=stop)
+        polished = replace(further, accepted=True, t_f_before=known.t_f_before,
+                           iterations=known.iterations + further.iterations,
+                           solves=known.solves + further.solves,
+                           wall_s=known.wall_s + further.wall_s)
     memo.polishes[key] = polished
     return polished
 

@@ -95,6 +95,7 @@ def straight_information(sensor: Sensor, x0: ca.SX, y0: ca.SX, dx: ca.SX, dy: ca
 
 
 def _constant(value: np.ndarray | ca.SX) -> ca.DM | ca.SX:
+    """Arrays as CasADi constants; symbols as they are."""
     return ca.DM(value) if isinstance(value, np.ndarray) else value
 
 
@@ -111,7 +112,7 @@ def summed_yields(sensor: Sensor, ends: tuple[np.ndarray, sparse.csr_matrix],
 
     Why not CasADi's own derivatives: on a dense mission every target sees most legs, so the
     Jacobian is dense and AD needs a sweep per target through every pair (one expression of
-    200 targets x 100 legs took minutes to build). Here the chain rule is written out: each
+    200 targets x 200 legs took minutes to build). Here the chain rule is written out: each
     pair's gradient in its 4 ends (one small function mapped over the pairs) scaled into the
     sparse ends map, then summed by `weights`."""
     pairs = len(targets)

@@ -68,9 +68,9 @@ _SINGLE_VARIANT_ABOVE = 400
 _COST_SHRINKS = (1.0, 0.6, 0.3, 0.0)
 # The polish (an NLP over every turning point) is for missions up to this size. With the
 # Jacobian written out (`tourplan.nlp.summed_yields`) its program and solver take 2.2 s to
-# build at 200 dense targets (before: minutes), but each IPOPT iteration takes 0.12 s there
-# (38,000 leg-target pairs) and 500 of them 55-61 s: t_f x 0.939 on two rung-10 plans, but
-# not within a 10 s limit, whose routing reaches rung 1,000 on the same missions.
+# build at 200 dense targets (before: minutes), but an IPOPT iteration takes about 0.1 s
+# there (38,000 leg-target pairs) and 500 of them about a minute: t_f x 0.939 on two rung-10
+# plans, but not within a 10 s limit, whose routing reaches rung 1,000 on those missions.
 POLISH_MAX_TARGETS = 50
 POLISH_ITERATIONS_PER_ITERATION = 10
 # The polish begins at this rung: 10 or 50 IPOPT iterations gave no gain on a dense

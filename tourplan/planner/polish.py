@@ -81,7 +81,8 @@ _IPOPT = {"ipopt.hessian_approximation": "limited-memory", "ipopt.print_level": 
           "ipopt.acceptable_iter": 10, "ipopt.acceptable_obj_change_tol": 1e-5,
           "ipopt.acceptable_constr_viol_tol": 1e-5,
           # The constraints' Jacobian in one pass of the yields' own (`summed_yields`): in
-          # CasADi's default chunks of 64 directions it was assembled 7 times an iteration.
+          # CasADi's default chunks of 64 directions it was assembled 7 times an iteration
+          # on 200 targets (400 variables).
           "oracle_options": {"max_num_dir": 4096}}
 
 
@@ -343,7 +344,7 @@ class _Program:
                     raise _OutOfTime
                 if stop is not None:
                     stop.checkpoint()
-                near = self._pairs(a, b, reach, vehicle.gain, n)
+                near = self._pairs(a, b, reach, vehicle.gain)
                 pair_legs.extend([((a, a_slot), (b, b_slot))] * len(near))
                 pair_targets.append(near)
                 pair_gains.append(np.full(len(near), vehicle.gain))
@@ -408,8 +409,8 @@ class _Program:
                                smoothing)
         return yields(z)
 
-    def _pairs(self, a: np.ndarray, b: np.ndarray, reach: np.ndarray, gain: float,
-               n: int) -> np.ndarray:
+    def _pairs(self, a: np.ndarray, b: np.ndarray, reach: np.ndarray,
+               gain: float) -> np.ndarray:
         """Targets whose yield along the leg a -> b enters the program (see _PAIR_REACH);
         the others' yields at the plan's points are added to the constant `fixed`."""
         targets = self.mission.positions

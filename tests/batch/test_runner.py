@@ -82,6 +82,11 @@ def test_killed_worker_batch_still_completes(cluster, tmp_path, make):
     assert set(client.run(os.getpid).values()) != before  # a worker really died
 
 
+def _executing(dask_worker) -> list[str]:
+    """The keys a worker is running now (run on the worker by `Client.run`)."""
+    return [str(task.key) for task in dask_worker.state.executing]
+
+
 def test_lost_missions_are_recorded(cluster, tmp_path, make):
     """With no retries allowed (allowed-failures 0), the missions of a killed worker are
     rows with status lost and the reason; all others still finish."""
@@ -92,8 +97,13 @@ def test_lost_missions_are_recorded(cluster, tmp_path, make):
     busy: list[set[str]] = []
 
     def kill_once(row):
-        if not busy:
-            address = [a for a, keys in client.processing().items() if keys][0]
+        # The worker that is running a mission (not merely one of its input texts: a mission
+        # whose input was lost is sent again, whatever allowed-failures says).
+        running = {address: {key for key in keys if key.startswith("tourplan-")}
+                   for address, keys in client.run(_executing).items()}
+        running = {address: keys for address, keys in running.items() if keys}
+        if not busy and running:
+            address = sorted(running)[0]
             busy.append(set(client.processing()[address]))
             pid = client.run(os.getpid, workers=[address])[address]
             os.kill(pid, signal.SIGKILL)
@@ -103,6 +113,7 @@ def test_lost_missions_are_recorded(cluster, tmp_path, make):
                      on_result=kill_once)
     finally:
         local.scheduler.allowed_failures = saved
+    assert busy, "no worker was running a mission when a result came back"
     lost = [r for r in result.rows if r.status == "lost"]
     assert len(result.rows) == 4 and lost
     assert {r.status for r in result.rows} == {"ok", "lost"}

@@ -104,7 +104,8 @@ def test_lost_missions_are_recorded(cluster, tmp_path, make):
         running = {address: keys for address, keys in running.items() if keys}
         if not busy and running:
             address = sorted(running)[0]
-            busy.append(set(client.processing()[address]))
+            # What it runs (its own view) and what the scheduler has queued on it.
+            busy.append(running[address] | set(client.processing().get(address, ())))
             pid = client.run(os.getpid, workers=[address])[address]
             os.kill(pid, signal.SIGKILL)
 

@@ -124,10 +124,15 @@ def summed_yields(sensor: Sensor, ends: tuple[np.ndarray, sparse.csr_matrix],
     gradient = ca.Function("pair_gradient", [e, t], [ca.gradient(value, e)]).map(pairs)
     offset, matrix = ends
     nz = matrix.shape[1]
+    ends_map = _sparse_dm(matrix)
+
+    def ends_at(variables: ca.MX) -> ca.MX:
+        """The pairs' leg ends (4 x pairs) at these variables."""
+        return ca.reshape(ca.DM(offset) + ca.mtimes(ends_map, variables), 4, pairs)
+
     z = ca.MX.sym("z", nz)
     table = ca.DM(targets.T)
-    at = ca.reshape(ca.DM(offset) + ca.mtimes(_sparse_dm(matrix), z), 4, pairs)
-    summed = ca.mtimes(_sparse_dm(weights), pair(at, table).T)
+    summed = ca.mtimes(_sparse_dm(weights), pair(ends_at(z), table).T)
     # d yields_j / dz_c = sum over the pairs p of j and their ends e that move with z_c of
     # weight_jp * M_(4p+e, c) * gradient_pe: the Jacobian's nonzeros are a constant sparse
     # matrix times the pairs' gradients.
@@ -141,8 +146,7 @@ def summed_yields(sensor: Sensor, ends: tuple[np.ndarray, sparse.csr_matrix],
                                   (place, moving.row)), shape=(len(keys), 4 * pairs))
     pattern = ca.Sparsity.triplet(n, nz, (keys % n).tolist(), (keys // n).tolist())
     jz, jout = ca.MX.sym("z", nz), ca.MX.sym("out", summed.shape[0])
-    jat = ca.reshape(ca.DM(offset) + ca.mtimes(_sparse_dm(matrix), jz), 4, pairs)
-    slopes = ca.vec(gradient(jat, table))
+    slopes = ca.vec(gradient(ends_at(jz), table))
     jacobian = ca.MX(pattern, ca.mtimes(_sparse_dm(assembly), slopes))
     custom = ca.Function("jac_yields", [jz, jout], [jacobian])
     return ca.Function("yields", [z], [summed], {"custom_jacobian": custom, "jac_penalty": 0})

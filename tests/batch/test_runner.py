@@ -54,7 +54,11 @@ def test_every_mission_is_accounted_for_and_plans_verify(cluster, study, make):
 def _kill_a_busy_worker(client) -> str:
     """SIGKILL the process of a worker that is running a task (as the OOM killer would)."""
     busy = [address for address, keys in client.processing().items() if keys]
-    address = busy[0]
+    return _kill(client, busy[0])
+
+
+def _kill(client, address: str) -> str:
+    """SIGKILL the process of the worker at `address`."""
     pid = client.run(os.getpid, workers=[address])[address]
     os.kill(pid, signal.SIGKILL)
     return address
@@ -96,26 +100,22 @@ def test_lost_missions_are_recorded(cluster, tmp_path, make):
     client.wait_for_workers(2, timeout=_WORKERS_BACK_S)
     saved = local.scheduler.allowed_failures
     local.scheduler.allowed_failures = 0
-    busy: list[set[str]] = []
+    killed: list[str] = []
 
     def kill_once(row):
-        # The worker that is running a mission (not merely one of its input texts: a mission
+        # A worker that is running a mission (not merely one of its input texts: a mission
         # whose input was lost is sent again, whatever allowed-failures says).
-        running = {address: {key for key in keys if key.startswith("tourplan-")}
-                   for address, keys in client.run(_executing).items()}
-        running = {address: keys for address, keys in running.items() if keys}
-        if not busy and running:
-            address = sorted(running)[0]
-            busy.append(running[address])
-            pid = client.run(os.getpid, workers=[address])[address]
-            os.kill(pid, signal.SIGKILL)
+        running = sorted(address for address, keys in client.run(_executing).items()
+                         if any(key.startswith("tourplan-") for key in keys))
+        if not killed and running:
+            killed.append(_kill(client, running[0]))
 
     try:
         result = run(make.slow_items(tmp_path, 4), client, out=tmp_path / "out", pictures=False,
                      on_result=kill_once)
     finally:
         local.scheduler.allowed_failures = saved
-    assert busy, "no worker was running a mission when a result came back"
+    assert killed, "no worker was running a mission when a result came back"
     lost = [r for r in result.rows if r.status == "lost"]
     assert len(result.rows) == 4 and lost
     assert {r.status for r in result.rows} == {"ok", "lost"}

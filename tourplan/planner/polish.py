@@ -349,8 +349,7 @@ class _Program:
                 pair_targets.append(near)
                 pair_gains.append(np.full(len(near), vehicle.gain))
             lengths.append(length)
-        information = self._yields(z, count, pair_legs, pair_targets, pair_gains, eps,
-                                   smoothing)
+        information = self._yields(z, pair_legs, pair_targets, pair_gains, eps, smoothing)
         x = ca.vertcat(z, tau)
         self.x0 = np.r_[np.zeros(2 * count), 1.0]  # the times are the plan's (`overhead`)
         self._lengths = ca.Function("lengths", [x], [ca.vertcat(*lengths)])
@@ -380,7 +379,7 @@ class _Program:
             return ca.DM(point)
         return ca.DM(self.anchors[slot]) + self.scale * z[2 * slot:2 * slot + 2]
 
-    def _yields(self, z: ca.MX, count: int, legs: list, targets: list[np.ndarray],
+    def _yields(self, z: ca.MX, legs: list, targets: list[np.ndarray],
                 gains: list[np.ndarray], eps: np.ndarray, smoothing: float) -> ca.MX:
         """The information the free legs collect about each target (`summed_yields`)."""
         n = len(self.mission.targets)
@@ -400,7 +399,7 @@ class _Program:
                         rows.append(at)
                         cols.append(2 * slot + axis)
         matrix = sparse.csr_matrix((np.full(len(rows), self.scale), (rows, cols)),
-                                   shape=(4 * len(near), 2 * count))
+                                   shape=(4 * len(near), z.numel()))
         table = np.column_stack([self.mission.positions[near], self.mission.visibility[near],
                                  eps[near] ** 2])
         weights = sparse.csr_matrix((np.concatenate(gains), (near, np.arange(len(near)))),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import os
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ from hypothesis import strategies as st
 from benchmarks.instances import data_dir, nint_matrix, read_best_known, tsp_instance
 from tourplan import Mission, Sensor, Target, Vehicle
 from tourplan.bounds import LowerBound, lower_bound
-from tourplan.bounds.trees import held_karp_bound, spanning_tree
+from tourplan.bounds.trees import PathGraph, PolyakSteps, held_karp_bound, spanning_tree
 from tourplan.errors import InfeasibleError
 from tourplan.planner import plan
 from tourplan.sensing import segment_integrals
@@ -43,6 +44,10 @@ def missions(draw: st.DrawFn) -> Mission:
                 turn_radius=extent * 0.05 if draw(st.booleans()) else 0.0,
                 end=tuple(rng.uniform(-extent, extent, 2)) if draw(st.booleans()) else None)
         for j in range(draw(st.integers(1, 3))))
+    if draw(st.booleans()):  # a fleet alike in start, end and speed (trees.py's every-vehicle-used)
+        first = vehicles[0]
+        vehicles = tuple(replace(v, x=first.x, y=first.y, speed=first.speed, end=first.end)
+                         for v in vehicles)
     return Mission(targets, vehicles, draw(st.sampled_from(list(Sensor))))
 
 
@@ -225,3 +230,73 @@ def test_one_vehicle_must_take_two_of_three_far_targets():
     result = plan(mission, iterations=50)
     assert 0.999 * optimum <= bound.seconds <= result.mission_time
     assert bound.block == "shared-vehicle"
+
+
+def _paths(mission: Mission) -> dict[frozenset[int], float]:
+    """Every target subset's shortest path from the (shared) start through its centres to the
+    (shared) end or a free end, by enumeration."""
+    vehicle = mission.vehicles[0]
+    start, end = np.array(vehicle.start), vehicle.end
+    best = {}
+    for size in range(len(mission.targets) + 1):
+        for subset in itertools.combinations(range(len(mission.targets)), size):
+            lengths = []
+            for order in itertools.permutations(subset):
+                points = [start, *mission.positions[list(order)]]
+                if end is not None:
+                    points.append(np.array(end))
+                lengths.append(path_length(np.array(points)))
+            best[frozenset(subset)] = min(lengths)
+    return best
+
+
+def _alike_fleet(seed: int) -> Mission:
+    """4-6 point-like targets around or off to one side of a depot, 2-3 vehicles alike in
+    start, speed and end (all back at the depot, all at one far point, or all free)."""
+    rng = np.random.default_rng(seed)
+    targets = tuple(Target(f"t{i}", *rng.uniform(-50.0, 100.0, 2), k=0.01, info=1.0)
+                    for i in range(rng.integers(4, 7)))
+    end = [(0.0, 0.0), (120.0, 30.0), None][seed % 3]
+    fleet = tuple(Vehicle(f"v{i}", 0.0, 0.0, speed=2.0, bandwidth=1.0, end=end)
+                  for i in range(rng.integers(2, 4)))
+    return Mission(targets, fleet)
+
+
+@pytest.mark.parametrize("seed", range(9))
+def test_alike_fleets_are_bounded_by_the_brute_force_min_max(seed):
+    """Low-snr targets are served by flying through their centres, so the best min-max
+    assignment of centres to the vehicles (by enumeration) bounds t_f* from above."""
+    mission = _alike_fleet(seed)
+    paths, m = _paths(mission), len(mission.vehicles)
+    optimum = min(max(paths[frozenset(j for j, v in enumerate(labels) if v == i)]
+                      for i in range(m))
+                  for labels in itertools.product(range(m), repeat=len(mission.targets)))
+    bound = lower_bound(mission)
+    assert 0.0 < bound.seconds <= optimum / mission.vehicles[0].speed
+
+
+@pytest.mark.parametrize("seed", range(9))
+def test_every_vehicle_of_an_alike_fleet_is_counted(seed):
+    """The Lagrangian of the path tree (radii 0) bounds the shortest total of m non-empty
+    paths, and exceeds the shortest total when vehicles may stay idle (all that could be
+    certified before) where that one leaves a vehicle idle."""
+    mission = _alike_fleet(seed)
+    paths, m = _paths(mission), len(mission.vehicles)
+    totals = {labels: sum(paths[frozenset(j for j, v in enumerate(labels) if v == i)]
+                          for i in range(m))
+              for labels in itertools.product(range(m), repeat=len(mission.targets))}
+    used = min(total for labels, total in totals.items() if len(set(labels)) == m)
+    idle = min(totals.values())
+    graph = PathGraph(mission, dense=True)
+    assert graph.all_used
+    weights = graph.weights(np.zeros(len(mission.targets)))
+    multipliers, ascent = np.zeros(graph.size), PolyakSteps(aim=1.05, patience=10)
+    for _ in range(2000):
+        value, slack = graph.lagrangian(weights, multipliers)
+        ascent.record(value)
+        if not slack.any() or ascent.scale < 1e-6:
+            break
+        multipliers += ascent.step(value, ascent.best, float(slack @ slack)) * slack
+        graph.project(multipliers)
+    assert 0.99 * used <= ascent.best <= used * (1 + 1e-9)  # tight on these small cases
+    assert used == idle or ascent.best > idle  # seeds 0, 3, 4 and 6: used > idle by 5-17 %

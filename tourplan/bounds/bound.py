@@ -187,5 +187,5 @@ def _held_karp(blocks: _Blocks, low: float, high: float, stop: Stop) -> tuple[fl
             break  # the tree meets every degree limit: the relaxation is exact at this T
         if norm > 0.0:
             multipliers += ascent.step(bound, max(ascent.best, flown), norm) * slack
-            multipliers[0] = max(0.0, multipliers[0])  # the root's limit is an inequality
+            graph.project(multipliers)
     return refuted, steps

@@ -20,6 +20,19 @@ T sum_v V_v, is at least
   counted from both of its target ends, and only the last targets of free-end paths (one per
   such vehicle at most) have degree 1. So sum_v L_v >= 1/2 (sum_j (a_j + b_j) - the largest
   m_free of the b_j), with a_j <= b_j the two smallest weights at j.
+End-end edges are never in these paths (an end's one edge goes to its vehicle's last target,
+or to the root when the vehicle touches nothing first), so they are left out.
+
+Every vehicle used. When the vehicles are alike (one start, one end or all free ends, one speed)
+and there are at least m targets, some paths finishing by T touch every disk with every vehicle
+first to touch at least one: while a vehicle v touches none first, some u of the others is
+first at two or more (pigeonhole); give v the last of them, j, flown as start -> p_j (-> end)
+where p_j is u's point of first touch. That is no longer than u's path (its sub-path), so at
+most V T, and u still touches its other disks first. Then the root has degree exactly m, no
+end is joined to the root, and sum_j z_j = m_free exactly: the root's multiplier takes any sign
+and min_z takes the m_free smallest target multipliers whatever their sign. The bound becomes
+the shortest total of m non-empty paths instead of the shortest single path, which one vehicle
+could fly alone (measured on eil51 m = 3 at the smallest k of suite i: see benchmarks/notes.md).
 Larger radii (larger T) give smaller weights, so every such requirement weakens as T grows.
 """
 
@@ -52,6 +65,8 @@ class PathGraph:
         self.vehicles = len(mission.vehicles)
         self.free_ends = sum(v.end is None for v in mission.vehicles)
         n, e = len(self.centres), len(self.ends)
+        alike = len({(v.start, v.end, v.speed) for v in mission.vehicles}) == 1
+        self.all_used = alike and n >= self.vehicles
         self.root_distance = _distances(self.centres, starts).min(axis=1)
         self.end_distance = _distances(self.centres, self.ends)  # (n, e)
         self.budgets = np.concatenate([[self.vehicles], np.full(n, 2.0), np.ones(e)])
@@ -62,8 +77,9 @@ class PathGraph:
             distances = _distances(points, points)
             distances[0, 1:n + 1] = distances[1:n + 1, 0] = self.root_distance
             if e:
-                root_end = _distances(self.ends, starts).min(axis=1)
+                root_end = np.inf if self.all_used else _distances(self.ends, starts).min(axis=1)
                 distances[0, n + 1:] = distances[n + 1:, 0] = root_end
+                distances[n + 1:, n + 1:] = np.inf
             self.distances = distances
 
     @property
@@ -97,16 +113,21 @@ class PathGraph:
         return 0.5 * (two[:, 0].sum() + second.sum() - dropped)
 
 
+    def project(self, multipliers: np.ndarray) -> None:
+        """Keep the root's multiplier >= 0 where its degree limit is an inequality."""
+        if not self.all_used:
+            multipliers[0] = max(0.0, multipliers[0])
+
     def lagrangian(self, weights: np.ndarray, multipliers: np.ndarray
                    ) -> tuple[float, np.ndarray]:
-        """The Lagrangian value for `multipliers` (root >= 0, others any sign) and a
-        subgradient: tree degree + z - budget per node."""
+        """The Lagrangian value for `multipliers` (`project`ed) and a subgradient: tree
+        degree + z - budget per node."""
         total, degrees = spanning_tree(weights, multipliers)
         on_targets = multipliers[self.targets]
         chosen = np.zeros(len(on_targets))
         if self.free_ends:
             lowest = np.argsort(on_targets)[:self.free_ends]
-            chosen[lowest[on_targets[lowest] < 0.0]] = 1.0
+            chosen[lowest if self.all_used else lowest[on_targets[lowest] < 0.0]] = 1.0
         degrees[self.targets] += chosen
         value = total + float(on_targets @ chosen) - float(multipliers @ self.budgets)
         return value, degrees - self.budgets

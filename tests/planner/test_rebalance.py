@@ -133,3 +133,49 @@ def test_the_planner_keeps_a_rebalanced_plan_only_verified_and_faster(monkeypatc
     routed = plan(mission, iterations=2, seed=0)
     assert routed.solver.stage == "refine-and-repair"
     assert balanced.mission_time < routed.mission_time
+
+
+def _crossed_stretches(free: bool) -> tuple[Mission, list[list[int]]]:
+    """Each vehicle first serves the target beside its own base, then three beside the other's
+    base (which it crosses the field to reach): only exchanging the two stretches helps."""
+    near_a = [(10.0, 5.0), (12.0, 15.0), (5.0, 20.0)]
+    near_b = [(90.0, 5.0), (88.0, 15.0), (95.0, 20.0)]
+    targets = (Target("a0", 5.0, 5.0, k=2.0, info=1.0), Target("b0", 95.0, 5.0, k=2.0, info=1.0),
+               *(Target(f"na{i}", x, y, k=2.0, info=1.0) for i, (x, y) in enumerate(near_a)),
+               *(Target(f"nb{i}", x, y, k=2.0, info=1.0) for i, (x, y) in enumerate(near_b)))
+    fleet = (Vehicle("a", 0.0, 0.0, speed=1.0, bandwidth=1.0, end=None if free else (0.0, 0.0)),
+             Vehicle("b", 100.0, 0.0, speed=1.0, bandwidth=1.0,
+                     end=None if free else (100.0, 0.0)))
+    return Mission(targets, fleet, Sensor.LOW_SNR), [[0, 5, 6, 7], [1, 2, 3, 4]]
+
+
+@pytest.mark.parametrize("free", [False, True])
+def test_crossed_stretches_are_exchanged_whole(free):
+    """A tail exchange (2-opt*) gives each vehicle the stretch beside its base and the plan
+    still verifies. With free ends no single move or chain pays off (each route's last
+    target stays last; measured: the test fails without exchanges); with fixed ends chains
+    get there too, in more trials."""
+    mission, orders = _crossed_stretches(free)
+    state, tours, result = _repaired(mission, orders)
+    balanced = rebalance(mission, orders, state, tours, result, _pass(mission),
+                         Stop(iterations=30))
+    assert balanced.result.ok and balanced.moves >= 1
+    assert sorted(balanced.orders[0]) == [0, 2, 3, 4] and sorted(balanced.orders[1]) == [1, 5, 6, 7]
+    assert balanced.result.mission_time < 0.6 * result.mission_time
+
+
+def test_tail_lengths_are_those_of_the_exchanged_routes():
+    """The estimate's centre lengths for every cut pair equal the lengths of the routes the
+    exchange makes, fixed and free ends alike."""
+    from tourplan.planner.rebalance import _exchanged, _Route, _stops
+    from tourplan.verification import path_length
+
+    for free in (False, True):
+        mission, orders = _crossed_stretches(free)
+        state = initial_state(mission, _pass(mission), None)
+        mine, theirs = (_Route(mission, v, orders[v], state) for v in (0, 1))
+        grid = mine.joined(theirs)
+        for i in range(len(orders[0]) + 1):
+            for k in range(len(orders[1]) + (0 if free else 1)):
+                route = _exchanged(orders, 0, i, 1, k)
+                assert grid[i, k] == pytest.approx(path_length(_stops(mission, 0, route)))

@@ -7,7 +7,10 @@ the vehicle that ends last are tried one by one, the largest detour first, each 
 cheapest place in the route of the vehicle that would then end earliest. Where no vehicle has
 the time to take it, the move is tried as a chain: the vehicle that takes it hands one of its
 own targets on to a third vehicle or back (a swap), if the estimate says every vehicle then
-ends earlier. A trial re-refines the tours it touches and verifies the whole plan
+ends earlier. Last come tail exchanges (2-opt*): the last vehicle and another swap the ends
+of their routes, where the estimate says both then end earlier; that re-assigns a whole
+stretch of targets, which single moves reach only one target at a time, each of them first
+having to pay off alone. A trial re-refines the tours it touches and verifies the whole plan
 (information from every vehicle counts); targets it leaves short are repaired as after
 routing (their disks shrink, a few rounds, each re-refining the tours that serve them). A
 trial is kept only when the plan verifies and its t_f falls, and then the vehicle that ends
@@ -36,11 +39,14 @@ __all__ = ["Rebalanced", "rebalance"]
 # short.
 TRIALS = 24
 _REPAIRS = 3
-# Chains tried after the single moves, the best estimates first.
+# Chains tried after the single moves, the best estimates first; then tail exchanges.
 _CHAINS = 8
+_TAILS = 4
 
 # One step of a move: (target, from vehicle, to vehicle, position in the new route).
 Step = tuple[int, int, int, int]
+# A move: the new route of every vehicle it touches.
+Move = dict[int, list[int]]
 
 
 @dataclass(frozen=True)
@@ -75,12 +81,8 @@ def rebalance(mission: Mission, orders: list[list[int]], state: DiskState, tours
                 break
             stop.checkpoint()
             tried += 1
-            trial_orders = [list(order) for order in orders]
-            for j, source, destination, at in move:
-                trial_orders[source].remove(j)
-                trial_orders[destination].insert(at, j)
-            touched = {step[1] for step in move} | {step[2] for step in move}
-            trial = _trial(mission, trial_orders, state.copy(), list(tours), touched,
+            trial_orders = [move.get(v, order) for v, order in enumerate(orders)]
+            trial = _trial(mission, trial_orders, state.copy(), list(tours), set(move),
                            result.mission_time, pass_radii, stop)
             if trial is not None:
                 state, tours, result = trial
@@ -117,8 +119,17 @@ def _trial(mission: Mission, orders: list[list[int]], state: DiskState, tours: l
     return None
 
 
+def _applied(orders: list[list[int]], steps: list[Step]) -> Move:
+    """The routes `steps` make of the ones they touch, each step taken in turn."""
+    move = {v: list(orders[v]) for step in steps for v in step[1:3]}
+    for j, source, destination, at in steps:
+        move[source].remove(j)
+        move[destination].insert(at, j)
+    return move
+
+
 def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
-                result: Verification, slowest: int, chains: bool) -> list[list[Step]]:
+                result: Verification, slowest: int, chains: bool) -> list[Move]:
     """Moves off `slowest`, estimated over centre distances: its targets by detour, largest
     first, each to the insertion that adds the least time to another vehicle that would still
     end before the current t_f; then, for the targets no vehicle has the time to take, up to
@@ -184,7 +195,81 @@ def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
         elif chained is not None:
             chained_moves.append(chained)
     chained_moves.sort(key=lambda chain: chain[0])
-    return singles + [steps for _, steps in chained_moves[:_CHAINS]]
+    return ([_applied(orders, steps) for steps in singles]
+            + [_applied(orders, steps) for _, steps in chained_moves[:_CHAINS]]
+            + _tail_exchanges(mission, orders, state, result, slowest))
+
+
+def _tail_exchanges(mission: Mission, orders: list[list[int]], state: DiskState,
+                    result: Verification, slowest: int) -> list[Move]:
+    """Up to _TAILS 2-opt* moves: `slowest` keeps its first i targets and another vehicle v
+    its first k, and each finishes the other's route (to its own end); the estimate over
+    centre distances must put both ends before t_f, the earliest latest end first. Tails
+    holding a loitered target stay. Free ends trade only with free ends, and never an empty
+    tail: a free end's last target keeps being one (see `_candidates`)."""
+    fleet, times, t_f = mission.vehicles, result.path_times, result.mission_time
+    free = fleet[slowest].end is None
+    mine = _Route(mission, slowest, orders[slowest], state)
+    found: list[tuple[float, Move]] = []
+    for v, order in enumerate(orders):
+        if v == slowest or (fleet[v].end is None) != free:
+            continue
+        theirs = _Route(mission, v, order, state)
+        # (i + 1, k + 1) grids: slowest's new length when it keeps i and takes v's tail from
+        # k, and v's when it keeps k and takes slowest's tail from i.
+        ends_mine = times[slowest] + (mine.joined(theirs) - mine.length) / fleet[slowest].speed
+        ends_theirs = times[v] + (theirs.joined(mine).T - theirs.length) / fleet[v].speed
+        worst = np.maximum(ends_mine, ends_theirs)
+        worst[~(mine.movable[:, None] & theirs.movable[None, :])] = np.inf
+        worst[-1, -1] = np.inf  # nothing exchanged
+        if free:
+            worst[-1, :] = worst[:, -1] = np.inf
+        for i, k in zip(*np.unravel_index(np.argsort(worst, axis=None)[:_TAILS], worst.shape),
+                        strict=True):
+            if worst[i, k] < t_f:
+                found.append((float(worst[i, k]), {slowest: _exchanged(orders, slowest, i, v, k),
+                                                   v: _exchanged(orders, v, k, slowest, i)}))
+    found.sort(key=lambda pair: pair[0])
+    return [move for _, move in found[:_TAILS]]
+
+
+def _exchanged(orders: list[list[int]], a: int, keep: int, b: int, taken: int) -> list[int]:
+    """a's first `keep` targets, then b's from the `taken`-th on."""
+    return list(orders[a][:keep]) + list(orders[b][taken:])
+
+
+class _Route:
+    """One vehicle's route over centres, cut anywhere: for i = 0..n, the length of its
+    first i targets from the start (`head`), of the rest among themselves (`tail`), where a
+    cut's two sides begin and end, and whether the rest may move (no loitered target)."""
+
+    def __init__(self, mission: Mission, v: int, route: list[int], state: DiskState) -> None:
+        stops = _stops(mission, v, route)
+        legs = np.hypot(*np.diff(stops, axis=0).T)  # n + 1 legs: start, the centres, end
+        n = len(route)
+        inner = np.concatenate([[0.0], np.cumsum(legs[1:n])])  # c_1 .. c_i+1 (i < n)
+        self.head = np.concatenate([[0.0], np.cumsum(legs[:n])])
+        self.tail = np.concatenate([inner[-1] - inner[:n], [0.0]])  # c_i+1 .. c_n
+        self.length = float(legs.sum())
+        self.cut_from = stops[:n + 1]  # the last stop kept: the start, or centre i
+        self.tail_first = stops[1:n + 2]  # the first stop given away (the end if none)
+        self.last = stops[n] if n else stops[0]
+        self.end = None if mission.vehicles[v].end is None else stops[-1]
+        loitered = state.loiter_sweep[route] > 0 if n else np.zeros(0, dtype=bool)
+        self.movable = ~np.concatenate([np.cumsum(loitered[::-1])[::-1] > 0, [False]])
+
+    def joined(self, other: _Route) -> np.ndarray:
+        """(n + 1, n' + 1) lengths of this route's head i followed by `other`'s tail from k
+        and then this route's end."""
+        link = np.hypot(*(self.cut_from[:, None] - other.tail_first[None, :]).transpose(2, 0, 1))
+        total = self.head[:, None] + link + other.tail[None, :]
+        if self.end is None:
+            return total
+        back = np.hypot(*(other.last - self.end))
+        total = total + back
+        # other's tail empty (k = n'): straight from the cut to this route's end.
+        total[:, -1] = self.head + np.hypot(*(self.cut_from - self.end).T)
+        return total
 
 
 def _detours(mission: Mission, v: int, route: list[int], state: DiskState) -> np.ndarray:

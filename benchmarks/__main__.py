@@ -22,7 +22,10 @@ HERE = Path(__file__).resolve().parent
 DEFAULT_LIMITS = {"tsp": 10.0, "mtsp": 60.0, "cetsp": 10.0, "control": 0.5, "scaling": 10.0,
                   "regimes": 10.0, "firstrun": 5.0, "verify": 0.0, "mtspbound": 0.0,
                   "corollary": 0.0}
-ITERATIONS = {"corollary": 200, "mtspbound": 1000}  # the suites counted in iterations
+# The suites counted in iterations. corollary: at 200 the routing was far from converged
+# (at the smallest k, t_f / LKH-3 tour: berlin52 m=3 1.028 at 200 iterations, 1.014 at
+# 20,000; eil76 m=3 1.027 and 1.003; measured at 127a30d).
+ITERATIONS = {"corollary": 20_000, "mtspbound": 1000}
 
 
 def _say(message: str) -> None:

@@ -164,18 +164,23 @@ def test_crossed_stretches_are_exchanged_whole(free):
     assert balanced.result.mission_time < 0.6 * result.mission_time
 
 
-def test_tail_lengths_are_those_of_the_exchanged_routes():
-    """The estimate's centre lengths for every cut pair equal the lengths of the routes the
-    exchange makes, fixed and free ends alike."""
-    from tourplan.planner.rebalance import _exchanged, _Route, _stops
+def test_estimated_lengths_are_those_of_the_exchanged_routes():
+    """The estimate's centre lengths for every pair of cuts equal the lengths of the routes
+    the exchange makes, tails and heads, fixed and free ends alike (cuts a free end never
+    takes are left out)."""
+    from tourplan.planner.rebalance import _heads, _Route, _stops, _tails
     from tourplan.verification import path_length
 
     for free in (False, True):
         mission, orders = _crossed_stretches(free)
         state = initial_state(mission, _pass(mission), None)
         mine, theirs = (_Route(mission, v, orders[v], state) for v in (0, 1))
-        grid = mine.joined(theirs)
-        for i in range(len(orders[0]) + 1):
-            for k in range(len(orders[1]) + (0 if free else 1)):
-                route = _exchanged(orders, 0, i, 1, k)
-                assert grid[i, k] == pytest.approx(path_length(_stops(mission, 0, route)))
+        grids = {_tails: (mine.joined(theirs), theirs.joined(mine).T),
+                 _heads: (mine.headed(theirs).T, theirs.headed(mine))}
+        for exchanged, (ours, others) in grids.items():
+            for i in range(len(orders[0]) + (0 if free else 1)):
+                for k in range(len(orders[1]) + (0 if free else 1)):
+                    move = exchanged(orders, 0, i, 1, k)
+                    assert ours[i, k] == pytest.approx(path_length(_stops(mission, 0, move[0])))
+                    assert others[i, k] == pytest.approx(
+                        path_length(_stops(mission, 1, move[1])))

@@ -7,15 +7,15 @@ the vehicle that ends last are tried one by one, the largest detour first, each 
 cheapest place in the route of the vehicle that would then end earliest. Where no vehicle has
 the time to take it, the move is tried as a chain: the vehicle that takes it hands one of its
 own targets on to a third vehicle or back (a swap), if the estimate says every vehicle then
-ends earlier. Last come tail exchanges (2-opt*): the last vehicle and another swap the ends
-of their routes, where the estimate says both then end earlier; that re-assigns a whole
-stretch of targets, which single moves reach only one target at a time, each of them first
-having to pay off alone. A trial re-refines the tours it touches and verifies the whole plan
-(information from every vehicle counts); targets it leaves short are repaired as after
-routing (their disks shrink, a few rounds, each re-refining the tours that serve them). A
-trial is kept only when the plan verifies and its t_f falls, and then the vehicle that ends
-last is looked at again. No clock is read: the trials are a fixed sequence, each a
-checkpoint of the run's deadline.
+ends earlier. Last come exchanges of stretches: the last vehicle and another swap the ends of
+their routes (2-opt*) or their beginnings, where the estimate says both then end earlier;
+that re-assigns a whole stretch of targets, which single moves reach only one target at a
+time, each of them first having to pay off alone. A trial re-refines the tours it touches
+and verifies the whole plan (information from every vehicle counts); targets it leaves short
+are repaired as after routing (their disks shrink, a few rounds, each re-refining the tours
+that serve them). A trial is kept only when the plan verifies and its t_f falls, and then
+the vehicle that ends last is looked at again. No clock is read: the trials are a fixed
+sequence, each a checkpoint of the run's deadline.
 """
 
 from __future__ import annotations
@@ -39,9 +39,9 @@ __all__ = ["Rebalanced", "rebalance"]
 # short.
 TRIALS = 24
 _REPAIRS = 3
-# Chains tried after the single moves, the best estimates first; then tail exchanges.
+# Chains tried after the single moves, the best estimates first; then exchanges of stretches.
 _CHAINS = 8
-_TAILS = 4
+_EXCHANGES = 4
 
 # One step of a move: (target, from vehicle, to vehicle, position in the new route).
 Step = tuple[int, int, int, int]
@@ -197,16 +197,18 @@ def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
     chained_moves.sort(key=lambda chain: chain[0])
     return ([_applied(orders, steps) for steps in singles]
             + [_applied(orders, steps) for _, steps in chained_moves[:_CHAINS]]
-            + _tail_exchanges(mission, orders, state, result, slowest))
+            + _exchanges(mission, orders, state, result, slowest))
 
 
-def _tail_exchanges(mission: Mission, orders: list[list[int]], state: DiskState,
-                    result: Verification, slowest: int) -> list[Move]:
-    """Up to _TAILS 2-opt* moves: `slowest` keeps its first i targets and another vehicle v
-    its first k, and each finishes the other's route (to its own end); the estimate over
-    centre distances must put both ends before t_f, the earliest latest end first. Tails
-    holding a loitered target stay. Free ends trade only with free ends, and never an empty
-    tail: a free end's last target keeps being one (see `_candidates`)."""
+def _exchanges(mission: Mission, orders: list[list[int]], state: DiskState,
+               result: Verification, slowest: int) -> list[Move]:
+    """Up to _EXCHANGES moves that swap a stretch between `slowest` and another vehicle v:
+    tails (2-opt*: each keeps its first targets and finishes the other's route, to its own
+    end) or heads (each flies the other's first targets, from its own start, and goes on
+    with its own rest). The estimate over centre distances must put both ends before t_f,
+    the earliest latest end first. A stretch holding a loitered target stays. Free ends
+    trade only with free ends, and each keeps a route after the cut: a free end's last
+    target keeps being one (see `_candidates`)."""
     fleet, times, t_f = mission.vehicles, result.path_times, result.mission_time
     free = fleet[slowest].end is None
     mine = _Route(mission, slowest, orders[slowest], state)
@@ -215,61 +217,89 @@ def _tail_exchanges(mission: Mission, orders: list[list[int]], state: DiskState,
         if v == slowest or (fleet[v].end is None) != free:
             continue
         theirs = _Route(mission, v, order, state)
-        # (i + 1, k + 1) grids: slowest's new length when it keeps i and takes v's tail from
-        # k, and v's when it keeps k and takes slowest's tail from i.
-        ends_mine = times[slowest] + (mine.joined(theirs) - mine.length) / fleet[slowest].speed
-        ends_theirs = times[v] + (theirs.joined(mine).T - theirs.length) / fleet[v].speed
-        worst = np.maximum(ends_mine, ends_theirs)
-        worst[~(mine.movable[:, None] & theirs.movable[None, :])] = np.inf
-        worst[-1, -1] = np.inf  # nothing exchanged
-        if free:
-            worst[-1, :] = worst[:, -1] = np.inf
-        for i, k in zip(*np.unravel_index(np.argsort(worst, axis=None)[:_TAILS], worst.shape),
-                        strict=True):
-            if worst[i, k] < t_f:
-                found.append((float(worst[i, k]), {slowest: _exchanged(orders, slowest, i, v, k),
-                                                   v: _exchanged(orders, v, k, slowest, i)}))
+        # (i + 1, k + 1) grids over slowest's cut i and v's cut k: the two new lengths; and
+        # the cuts left out: nothing exchanged (and for heads, all for all: the tails' (0, 0)).
+        kinds = ((_tails, mine.joined(theirs), theirs.joined(mine).T, mine.tail_movable,
+                  theirs.tail_movable, [(-1, -1)]),
+                 (_heads, mine.headed(theirs).T, theirs.headed(mine), mine.head_movable,
+                  theirs.head_movable, [(0, 0), (-1, -1)]))
+        for exchanged, length_mine, length_theirs, movable_mine, movable_theirs, left in kinds:
+            worst = np.maximum(
+                times[slowest] + (length_mine - mine.length) / fleet[slowest].speed,
+                times[v] + (length_theirs - theirs.length) / fleet[v].speed)
+            worst[~(movable_mine[:, None] & movable_theirs[None, :])] = np.inf
+            for cell in left:
+                worst[cell] = np.inf
+            if free:
+                worst[-1, :] = worst[:, -1] = np.inf
+            best = np.argsort(worst, axis=None)[:_EXCHANGES]
+            for i, k in zip(*np.unravel_index(best, worst.shape), strict=True):
+                if worst[i, k] < t_f:
+                    found.append((float(worst[i, k]), exchanged(orders, slowest, i, v, k)))
     found.sort(key=lambda pair: pair[0])
-    return [move for _, move in found[:_TAILS]]
+    return [move for _, move in found[:_EXCHANGES]]
 
 
-def _exchanged(orders: list[list[int]], a: int, keep: int, b: int, taken: int) -> list[int]:
-    """a's first `keep` targets, then b's from the `taken`-th on."""
-    return list(orders[a][:keep]) + list(orders[b][taken:])
+def _tails(orders: list[list[int]], a: int, i: int, b: int, k: int) -> Move:
+    """a keeps its first i targets and b its first k; each then flies the other's rest."""
+    return {a: orders[a][:i] + orders[b][k:], b: orders[b][:k] + orders[a][i:]}
+
+
+def _heads(orders: list[list[int]], a: int, i: int, b: int, k: int) -> Move:
+    """a flies b's first k targets and then its own from the i-th; b a's first i and then
+    its own from the k-th."""
+    return {a: orders[b][:k] + orders[a][i:], b: orders[a][:i] + orders[b][k:]}
 
 
 class _Route:
-    """One vehicle's route over centres, cut anywhere: for i = 0..n, the length of its
-    first i targets from the start (`head`), of the rest among themselves (`tail`), where a
-    cut's two sides begin and end, and whether the rest may move (no loitered target)."""
+    """One vehicle's route over centres, cut anywhere (i = 0..n targets before the cut):
+    lengths from its start to the cut (`head`), from the cut to its end (`rest`), of each
+    side among its targets alone (`lead`, `tail`), its stops, and whether the part before
+    or after a cut may move (no loitered target in it)."""
 
     def __init__(self, mission: Mission, v: int, route: list[int], state: DiskState) -> None:
-        stops = _stops(mission, v, route)
-        legs = np.hypot(*np.diff(stops, axis=0).T)  # n + 1 legs: start, the centres, end
+        self.stops = _stops(mission, v, route)  # start, centres, end: n + 2
+        legs = np.hypot(*np.diff(self.stops, axis=0).T)  # n + 1
         n = len(route)
         inner = np.concatenate([[0.0], np.cumsum(legs[1:n])])  # c_1 .. c_i+1 (i < n)
         self.head = np.concatenate([[0.0], np.cumsum(legs[:n])])
+        self.rest = np.concatenate([np.cumsum(legs[::-1])[::-1][1:], [0.0]])
+        self.lead = np.concatenate([[0.0], inner[:n]])  # c_1 .. c_i
         self.tail = np.concatenate([inner[-1] - inner[:n], [0.0]])  # c_i+1 .. c_n
         self.length = float(legs.sum())
-        self.cut_from = stops[:n + 1]  # the last stop kept: the start, or centre i
-        self.tail_first = stops[1:n + 2]  # the first stop given away (the end if none)
-        self.last = stops[n] if n else stops[0]
-        self.end = None if mission.vehicles[v].end is None else stops[-1]
+        self.free = mission.vehicles[v].end is None
         loitered = state.loiter_sweep[route] > 0 if n else np.zeros(0, dtype=bool)
-        self.movable = ~np.concatenate([np.cumsum(loitered[::-1])[::-1] > 0, [False]])
+        self.tail_movable = ~np.concatenate([np.cumsum(loitered[::-1])[::-1] > 0, [False]])
+        self.head_movable = ~np.concatenate([[False], np.cumsum(loitered) > 0])
 
     def joined(self, other: _Route) -> np.ndarray:
         """(n + 1, n' + 1) lengths of this route's head i followed by `other`'s tail from k
         and then this route's end."""
-        link = np.hypot(*(self.cut_from[:, None] - other.tail_first[None, :]).transpose(2, 0, 1))
-        total = self.head[:, None] + link + other.tail[None, :]
-        if self.end is None:
+        cut = self.stops[:-1]  # the last stop kept: the start, or centre i
+        given = other.stops[1:]  # the first stop taken over (other's end: none)
+        total = self.head[:, None] + _distances(cut, given) + other.tail[None, :]
+        if self.free:
             return total
-        back = np.hypot(*(other.last - self.end))
-        total = total + back
-        # other's tail empty (k = n'): straight from the cut to this route's end.
-        total[:, -1] = self.head + np.hypot(*(self.cut_from - self.end).T)
+        total += np.hypot(*(other.stops[-2] - self.stops[-1]))
+        total[:, -1] = self.head + np.hypot(*(cut - self.stops[-1]).T)  # nothing taken over
         return total
+
+    def headed(self, other: _Route) -> np.ndarray:
+        """(n' + 1, n + 1) lengths from this route's start through `other`'s first k targets,
+        then on with this route from its i-th target to its end (a free end: to its last)."""
+        before = other.stops[:-1].copy()  # where the head taken over ends: other's c_k
+        before[0] = self.stops[0]  # nothing taken over: this route's own start
+        flown = other.lead.copy()
+        flown[1:] += np.hypot(*(self.stops[0] - other.stops[1]))
+        after = self.stops[1:]  # where this route goes on: c_i+1, or its end
+        total = flown[:, None] + _distances(before, after) + self.rest[None, :]
+        if self.free:
+            total[:, -1] = flown  # nothing left of this route: the head is all
+        return total
+
+
+def _distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.hypot(*(a[:, None] - b[None, :]).transpose(2, 0, 1))
 
 
 def _detours(mission: Mission, v: int, route: list[int], state: DiskState) -> np.ndarray:

@@ -3,11 +3,12 @@
 Nodes: one root (all starts merged), the targets, and the fixed ends. Edge weights are lower
 bounds on the path between two nodes: gap(i, j) = max(0, |c_i - c_j| - R_i - R_j) between
 disks, min_v |s_v - c_j| - R_j from the root (a path from any start), |c_j - e| - R_j to an
-end. Give each target the first moment some vehicle touches its disk; each vehicle then
-visits its targets in an order, and its path is at least the sum of the edge weights
-root -> j1 -> j2 -> ... (-> its end). These paths form a spanning tree of the nodes (a union of
-paths from one root is acyclic and connected) in which every target has degree <= 2, every
-end degree 1 and the root degree <= m (the number of vehicles). So sum_v L_v, at most
+end. Give each target to one vehicle whose path touches its disk (the first to, say); each
+vehicle's targets, in the order its path first touches them, then bound its path: it is at
+least the sum of the edge weights root -> j1 -> j2 -> ... (-> its end). These paths form a
+spanning tree of the nodes (a union of paths from one root is acyclic and connected) in
+which every target has degree <= 2, every end degree 1 and the root degree <= m (the number
+of vehicles). So sum_v L_v, at most
 T sum_v V_v, is at least
 - the minimum spanning tree weight (no degree limits), and at least
 - the Lagrangian (Held-Karp) value. Join the last target of each free-end path to a terminal
@@ -21,17 +22,17 @@ T sum_v V_v, is at least
   such vehicle at most) have degree 1. So sum_v L_v >= 1/2 (sum_j (a_j + b_j) - the largest
   m_free of the b_j), with a_j <= b_j the two smallest weights at j.
 End-end edges are never in these paths (an end's one edge goes to its vehicle's last target,
-or to the root when the vehicle touches nothing first), so they are left out.
+or to the root when the vehicle is given no target), so they are left out.
 
 Every vehicle used. When the vehicles are alike (one start, one end or all free ends, one speed)
 and there are at least m targets, some paths finishing by T touch every disk with every vehicle
-first to touch at least one: while a vehicle v touches none first, some u of the others is
-first at two or more (pigeonhole); give v the last of them, j, flown as start -> p_j (-> end)
-where p_j is u's point of first touch. That is no longer than u's path (its sub-path), so at
-most V T, and u still touches its other disks first. Then the root has degree exactly m, no
-end is joined to the root, and sum_j z_j = m_free exactly: the root's multiplier takes any sign
-and min_z takes the m_free smallest target multipliers whatever their sign. The bound becomes
-the shortest total of m non-empty paths instead of the shortest single path, which one vehicle
+given at least one target: while a vehicle v has none, some u has two or more (pigeonhole);
+give v one of them, j, flown as start -> p_j (-> end), where p_j is where u's path first
+touches disk j. That is no longer than u's path (the same start and end), so at most V T, and
+u keeps its path and its other targets. Then the root has degree exactly m, no end is joined
+to the root, and sum_j z_j = m_free exactly: the root's multiplier takes any sign and min_z
+takes the m_free smallest target multipliers whatever their sign. The bound becomes the
+shortest total of m non-empty paths instead of the shortest single path, which one vehicle
 could fly alone (measured on eil51 m = 3 at the smallest k of suite i: see benchmarks/notes.md).
 Larger radii (larger T) give smaller weights, so every such requirement weakens as T grows.
 """

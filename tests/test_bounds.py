@@ -108,9 +108,10 @@ def _poorly_visible(seed: int) -> Mission:
     return Mission(targets, vehicles)
 
 
-@pytest.mark.parametrize(("seed", "fraction"), [(3, 0.9), (5, 0.85)])
+@pytest.mark.parametrize(("seed", "fraction"), [(3, 0.92), (5, 0.885)])
 def test_corollary_one_regime_is_close_to_the_plan(seed, fraction):
-    """Isolated, poorly visible targets (Corollary 1): the bound reaches 0.9 (0.85) x t_f."""
+    """Isolated, poorly visible targets (Corollary 1): the bound reaches 0.92 (0.885) x t_f
+    (0.927 and 0.890 measured; 0.907 and 0.878 before both vehicles' paths were counted)."""
     mission = _poorly_visible(seed)
     bound = lower_bound(mission)
     result = plan(mission, iterations=50)

@@ -59,7 +59,9 @@ def plot_comparison(comparison: Comparison, ax: Axes | None = None) -> Axes:
         ax.plot(tour.points[:, 0], tour.points[:, 1], color="black", linestyle="--",
                 linewidth=0.9, alpha=0.7, zorder=2)
     handles.append(Line2D([], [], color="black", linestyle="--", label="planner's paths"))
-    ax.legend(handles=handles, loc="best", fontsize=8, framealpha=0.85)
+    # Outside the map, as on the plan's picture: inside, it covered paths of long missions.
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+              framealpha=0.85, borderaxespad=0.0)
     low, high = _window(comparison)
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlim(low[0], high[0])

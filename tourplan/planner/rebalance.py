@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.distance import cdist
 
 from ..mission import Mission
 from ..stop import Stop
@@ -277,7 +278,7 @@ class _Route:
         and then this route's end."""
         cut = self.stops[:-1]  # the last stop kept: the start, or centre i
         given = other.stops[1:]  # the first stop taken over (other's end: none)
-        total = self.head[:, None] + _distances(cut, given) + other.tail[None, :]
+        total = self.head[:, None] + cdist(cut, given) + other.tail[None, :]
         if self.free:
             return total
         total += np.hypot(*(other.stops[-2] - self.stops[-1]))
@@ -292,14 +293,10 @@ class _Route:
         flown = other.lead.copy()
         flown[1:] += np.hypot(*(self.stops[0] - other.stops[1]))
         after = self.stops[1:]  # where this route goes on: c_i+1, or its end
-        total = flown[:, None] + _distances(before, after) + self.rest[None, :]
+        total = flown[:, None] + cdist(before, after) + self.rest[None, :]
         if self.free:
             total[:, -1] = flown  # nothing left of this route: the head is all
         return total
-
-
-def _distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.hypot(*(a[:, None] - b[None, :]).transpose(2, 0, 1))
 
 
 def _detours(mission: Mission, v: int, route: list[int], state: DiskState) -> np.ndarray:

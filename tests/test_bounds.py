@@ -233,22 +233,26 @@ def test_one_vehicle_must_take_two_of_three_far_targets():
     assert bound.block == "shared-vehicle"
 
 
-def _paths(mission: Mission) -> dict[frozenset[int], float]:
-    """Every target subset's shortest path from the (shared) start through its centres to the
-    (shared) end or a free end, by enumeration."""
+def _assignments(mission: Mission) -> dict[tuple[int, ...], list[float]]:
+    """Every assignment of the targets to the vehicles (a vehicle index per target) and each
+    vehicle's shortest path from the (shared) start through its centres to the (shared) end
+    or a free end, by enumeration."""
     vehicle = mission.vehicles[0]
     start, end = np.array(vehicle.start), vehicle.end
-    best = {}
-    for size in range(len(mission.targets) + 1):
-        for subset in itertools.combinations(range(len(mission.targets)), size):
+    n, m = len(mission.targets), len(mission.vehicles)
+    shortest = {}
+    for size in range(n + 1):
+        for subset in itertools.combinations(range(n), size):
             lengths = []
             for order in itertools.permutations(subset):
                 points = [start, *mission.positions[list(order)]]
                 if end is not None:
                     points.append(np.array(end))
                 lengths.append(path_length(np.array(points)))
-            best[frozenset(subset)] = min(lengths)
-    return best
+            shortest[subset] = min(lengths)
+    return {labels: [shortest[tuple(j for j, v in enumerate(labels) if v == i)]
+                     for i in range(m)]
+            for labels in itertools.product(range(m), repeat=n)}
 
 
 def _alike_fleet(seed: int) -> Mission:
@@ -268,10 +272,7 @@ def test_alike_fleets_are_bounded_by_the_brute_force_min_max(seed):
     """Low-snr targets are served by flying through their centres, so the best min-max
     assignment of centres to the vehicles (by enumeration) bounds t_f* from above."""
     mission = _alike_fleet(seed)
-    paths, m = _paths(mission), len(mission.vehicles)
-    optimum = min(max(paths[frozenset(j for j, v in enumerate(labels) if v == i)]
-                      for i in range(m))
-                  for labels in itertools.product(range(m), repeat=len(mission.targets)))
+    optimum = min(max(lengths) for lengths in _assignments(mission).values())
     bound = lower_bound(mission)
     assert 0.0 < bound.seconds <= optimum / mission.vehicles[0].speed
 
@@ -282,11 +283,9 @@ def test_every_vehicle_of_an_alike_fleet_is_counted(seed):
     paths, and exceeds the shortest total when vehicles may stay idle (all that could be
     certified before) where that one leaves a vehicle idle."""
     mission = _alike_fleet(seed)
-    paths, m = _paths(mission), len(mission.vehicles)
-    totals = {labels: sum(paths[frozenset(j for j, v in enumerate(labels) if v == i)]
-                          for i in range(m))
-              for labels in itertools.product(range(m), repeat=len(mission.targets))}
-    used = min(total for labels, total in totals.items() if len(set(labels)) == m)
+    totals = {labels: sum(lengths) for labels, lengths in _assignments(mission).items()}
+    used = min(total for labels, total in totals.items()
+               if len(set(labels)) == len(mission.vehicles))
     idle = min(totals.values())
     graph = PathGraph(mission, dense=True)
     assert graph.all_used

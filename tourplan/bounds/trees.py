@@ -8,8 +8,7 @@ vehicle's targets, in the order its path first touches them, then bound its path
 least the sum of the edge weights root -> j1 -> j2 -> ... (-> its end). These paths form a
 spanning tree of the nodes (a union of paths from one root is acyclic and connected) in
 which every target has degree <= 2, every end degree 1 and the root degree <= m (the number
-of vehicles). So sum_v L_v, at most
-T sum_v V_v, is at least
+of vehicles). So sum_v L_v, at most T sum_v V_v, is at least
 - the minimum spanning tree weight (no degree limits), and at least
 - the Lagrangian (Held-Karp) value. Join the last target of each free-end path to a terminal
   Z by a free edge (z_j = 1): then every target has tree degree + z_j = 2 exactly, every end
@@ -112,7 +111,6 @@ class PathGraph:
         second = np.sort(np.where(np.isfinite(two[:, 1]), two[:, 1], 0.0))
         dropped = second[len(second) - self.free_ends:].sum() if self.free_ends else 0.0
         return 0.5 * (two[:, 0].sum() + second.sum() - dropped)
-
 
     def project(self, multipliers: np.ndarray) -> None:
         """Keep the root's multiplier >= 0 where its degree limit is an inequality."""

@@ -11,15 +11,27 @@ import numpy as np
 import pytest
 
 distributed = pytest.importorskip("distributed")
+dask = pytest.importorskip("dask")
 
 from tourplan.batch import BatchItem, read_manifest  # noqa: E402
+
+# A killed worker's nanny starts a new one, which imports tourplan (numba, OR-Tools, CasADi)
+# again: on a loaded 2-core machine that took over 60 s. Only a guard: the waits end when
+# both workers are back.
+WORKERS_BACK_S = 600
 
 
 @pytest.fixture(scope="session")
 def cluster():
-    """A real local cluster: 2 worker processes with one thread each, restarted by nannies."""
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=":0") as local, \
+    """A real local cluster: 2 worker processes with one thread each, restarted by nannies.
+
+    The cluster hard-closes a nanny whose worker has not re-registered within
+    `distributed.deploy.lost-worker-timeout` (15 s by default) of its loss, and does not start
+    it again: under load a restarted worker once came back after that, its nanny was closed,
+    and the next wait for two workers failed. Here the timeout is the tests' own wait."""
+    with dask.config.set({"distributed.deploy.lost-worker-timeout": f"{WORKERS_BACK_S}s"}), \
+            distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                     dashboard_address=":0") as local, \
             distributed.Client(local) as client:
         yield local, client
 

@@ -17,10 +17,7 @@ from tourplan.io import read_mission, read_waypoints
 from tourplan.planner import plan
 from tourplan.verification import verify
 
-# A killed worker's nanny starts a new one, which imports tourplan (numba, OR-Tools, CasADi)
-# again: on a loaded 2-core machine that took over 60 s. Only a guard: the wait ends when
-# both workers are back.
-_WORKERS_BACK_S = 600
+from .conftest import WORKERS_BACK_S
 
 
 def test_every_mission_is_accounted_for_and_plans_verify(cluster, study, make):
@@ -68,7 +65,7 @@ def test_killed_worker_batch_still_completes(cluster, tmp_path, make):
     """A worker killed mid-run: the scheduler re-runs its tasks elsewhere, and the batch
     completes with every mission planned."""
     local, client = cluster
-    client.wait_for_workers(2, timeout=_WORKERS_BACK_S)
+    client.wait_for_workers(2, timeout=WORKERS_BACK_S)
     before = set(client.run(os.getpid).values())
     killed = []
 
@@ -82,7 +79,7 @@ def test_killed_worker_batch_still_completes(cluster, tmp_path, make):
     assert result.counts() == {"ok": 4}
     assert len(make.results(tmp_path / "out")) == 4
     assert all((tmp_path / "out" / f"s{i}" / "plan.json").is_file() for i in range(4))
-    client.wait_for_workers(2, timeout=_WORKERS_BACK_S)
+    client.wait_for_workers(2, timeout=WORKERS_BACK_S)
     assert set(client.run(os.getpid).values()) != before  # a worker really died
 
 
@@ -97,7 +94,7 @@ def test_lost_missions_are_recorded(cluster, tmp_path, make):
     missions are lost is the scheduler's to say: under load its view of a worker's tasks
     and the worker's own differed, so the test does not name them.)"""
     local, client = cluster
-    client.wait_for_workers(2, timeout=_WORKERS_BACK_S)
+    client.wait_for_workers(2, timeout=WORKERS_BACK_S)
     saved = local.scheduler.allowed_failures
     local.scheduler.allowed_failures = 0
     killed: list[str] = []
@@ -105,9 +102,12 @@ def test_lost_missions_are_recorded(cluster, tmp_path, make):
     def kill_once(row):
         # A worker that is running a mission (not merely one of its input texts: a mission
         # whose input was lost is sent again, whatever allowed-failures says).
+        # Asked only until the kill: asking a worker that is dying fails the call.
+        if killed:
+            return
         running = sorted(address for address, keys in client.run(_executing).items()
                          if any(key.startswith("tourplan-") for key in keys))
-        if not killed and running:
+        if running:
             killed.append(_kill(client, running[0]))
 
     try:
@@ -121,7 +121,7 @@ def test_lost_missions_are_recorded(cluster, tmp_path, make):
     assert {r.status for r in result.rows} == {"ok", "lost"}
     assert all("worker lost" in r.error for r in lost)
     assert not any((tmp_path / "out" / r.name).exists() for r in lost)
-    client.wait_for_workers(2, timeout=_WORKERS_BACK_S)
+    client.wait_for_workers(2, timeout=WORKERS_BACK_S)
 
 
 def test_simulate_missions(cluster, tmp_path, make):

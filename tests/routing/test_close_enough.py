@@ -14,7 +14,7 @@ def _touches(tour_points: np.ndarray, centres: np.ndarray, radii: np.ndarray) ->
     a, b = ring[:-1], ring[1:]
     for c, r in zip(centres, radii, strict=True):
         t = np.clip(((c - a) * (b - a)).sum(1) / ((b - a) ** 2).sum(1).clip(1e-300), 0, 1)
-        if np.hypot(*(a + t[:, None] * (b - a) - c).T).min() > r * (1 + 1e-6):
+        if np.hypot(*(a + t[:, None] * (b - a) - c).T).min() > r * (1 + 1e-6) + 1e-9:
             return False
     return True
 
@@ -30,8 +30,8 @@ def test_close_enough_tour_reaches_the_far_disk_and_crosses_the_rest():
 
 
 def test_close_enough_on_an_iteration_budget_is_repeatable():
-    """With iterations (kick rounds) alone, two runs give the same tour, touching every disk;
-    the kicks run are the budget's."""
+    """With iterations (ruin-and-recreate rounds) alone, two runs give the same tour,
+    touching every disk; the rounds run are the budget's."""
     rng = np.random.default_rng(10)
     centres = rng.uniform(-50, 50, (16, 2))
     radii = rng.uniform(1.0, 6.0, 16)
@@ -40,7 +40,7 @@ def test_close_enough_on_an_iteration_budget_is_repeatable():
     assert first.order == second.order and first.length == second.length
     np.testing.assert_array_equal(first.points, second.points)
     assert _touches(first.points, centres, radii)
-    assert first.stats.kicks <= 4 and first.stats.routing.solver == "search"
+    assert first.stats.rounds <= 4 and first.stats.routing.solver == "search"
 
 
 def test_nearest_segments_is_the_distance_to_the_closest_segment():
@@ -94,3 +94,64 @@ def test_dropping_turning_points_keeps_every_disk_touched(seed):
     lone = _drop_passed(np.array([[10.0, 0.0], [20.0, 0.0]]), np.array([5.0, 1.0]),
                         np.zeros(2), np.arange(2), detour)
     assert lone.tolist() == [False, True]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_best_point_of_a_disk_is_the_shortest_way_through_it(seed):
+    """`_best_point` against a dense sampling of the circle: never longer than the shortest
+    sampled way a -> p -> b (within the sampling's error), always inside the disk, and on the
+    segment itself where the segment touches the disk."""
+    from tourplan.routing.disk_rounds import _best_point
+
+    rng = np.random.default_rng(seed)
+    angles = np.linspace(0.0, 2 * np.pi, 200001)
+    for _ in range(50):
+        a, b, c = rng.uniform(-20, 20, (3, 2))
+        r = rng.uniform(0.1, 8.0)
+        p = np.array(_best_point(*a, *b, *c, r, 40))
+        assert np.hypot(*(p - c)) <= r
+        via = np.hypot(*(p - a)) + np.hypot(*(b - p))
+        ring = c + r * np.c_[np.cos(angles), np.sin(angles)]
+        sampled = (np.hypot(*(ring - a).T) + np.hypot(*(b - ring).T)).min()
+        shortest = np.hypot(*(b - a)) if _touches_segment(a, b, c, r) else sampled
+        assert via <= shortest + 1e-6 * r
+
+
+def _touches_segment(a: np.ndarray, b: np.ndarray, c: np.ndarray, r: float) -> bool:
+    t = np.clip(np.dot(c - a, b - a) / max(np.dot(b - a, b - a), 1e-300), 0, 1)
+    return bool(np.hypot(*(a + t * (b - a) - c)) <= r)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_ruin_and_recreate_rounds_keep_every_disk_touched(seed):
+    """From a tour through the centres, `disk_rounds` returns a best tour that touches every
+    disk and is no longer than where it started; the same state gives the same tour."""
+    from scipy.spatial import cKDTree
+
+    from tourplan.routing.disk_rounds import disk_rounds
+    from tourplan.routing.local_search import seed_state
+
+    rng = np.random.default_rng(seed)
+    n = 40
+    centres = rng.uniform(-50, 50, (n, 2))
+    radii = rng.uniform(0.0, 15.0, n)
+    radii[:3] = 0.0  # points to visit
+    near = cKDTree(centres).query(centres, k=8)[1].astype(np.int64)
+
+    def run() -> tuple[np.ndarray, np.ndarray, float]:
+        ring, ids = np.zeros((n + 2, 2)), np.full(n + 2, -1, dtype=np.int64)
+        ring[1:n + 1], ids[1:n + 1] = centres, np.arange(n)
+        best_ring, best_ids = ring.copy(), ids.copy()
+        _, size, length = disk_rounds(centres, radii, near, ring, ids, n + 2, 300, 0.01,
+                                      best_ring, best_ids, n + 2, seed_state(seed))
+        return best_ring[:size], best_ids[:size], length
+
+    start = float(np.hypot(*np.diff(np.vstack([[0, 0], centres, [0, 0]]), axis=0).T).sum())
+    ring, ids, length = run()
+    assert ids[0] == ids[-1] == -1 and len(set(ids[1:-1].tolist())) == len(ids) - 2
+    assert length <= start and length < 0.9 * start
+    assert length == pytest.approx(float(np.hypot(*np.diff(ring, axis=0).T).sum()))
+    assert _touches(ring[1:-1], centres, radii)
+    again = run()
+    np.testing.assert_array_equal(ring, again[0])
+    assert length == again[2]

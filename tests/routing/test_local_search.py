@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial.distance import cdist
 
 from tourplan.routing import RoutingProblem, improve_min_max, route_times
-from tourplan.routing.local_search import double_bridge, optimise_route, seed_state
+from tourplan.routing.local_search import _double_bridge, optimise_route, seed_state
 from tourplan.routing.problem import NodePaths
 from tourplan.stop import Stop
 
@@ -36,6 +36,13 @@ def test_double_bridge_swaps_two_adjacent_runs_within_its_window():
     """The kick is a permutation that swaps two neighbouring runs (A B C D -> A C B D) no
     more than the window apart, and a seed gives one kick."""
     order = np.arange(100, 140)
+
+    def double_bridge(order: np.ndarray, state: np.ndarray, window: int) -> np.ndarray:
+        """The kick on `order` between two fixed sentinels (the search's path ends)."""
+        path = np.arange(len(order) + 2, dtype=np.int64)
+        _double_bridge(path, path.copy(), state, window, np.empty_like(path))
+        return order[path[1:-1] - 1]
+
     kicked = double_bridge(order, seed_state(7), window=12)
     assert sorted(kicked) == list(order)
     moved = np.flatnonzero(kicked != order)

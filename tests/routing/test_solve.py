@@ -84,7 +84,8 @@ def test_close_enough_iteration_budget_never_decides_by_the_clock(monkeypatch):
     tour = solve_close_enough(centres, radii, np.zeros(2),
                               stop=Stop(iterations=3, clock=_no_clock))
     assert tour.order == expected.order and tour.length == expected.length
-    assert tour.stats.kicks == expected.stats.kicks and tour.stats.lengths == expected.stats.lengths
+    assert tour.stats.rounds == expected.stats.rounds
+    assert tour.stats.lengths == expected.stats.lengths
 
 
 def test_no_visits_give_empty_routes():

@@ -15,7 +15,8 @@ Modules: `problem` (types, route times, statistics), `point_costs` (costs from c
 `or_tools` (the only module importing OR-Tools), `insertion` (cheapest insertion),
 `local_search` (compiled 2-opt / Or-opt and iterated local search), `ruin_recreate` (the
 min-max improvement), `search` (one problem as a whole), `decompose` (large fleets' problems),
-`solve` (the entry point), `close_enough` (tours that touch disks).
+`solve` (the entry point), `close_enough` (tours that touch disks), `disk_rounds` (their
+compiled ruin-and-recreate rounds).
 """
 
 from .close_enough import CloseEnoughStats, CloseEnoughTour, solve_close_enough

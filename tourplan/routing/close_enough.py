@@ -4,16 +4,17 @@ every centre (the routing half of the planner's disks, on its own)."""
 from __future__ import annotations
 
 import logging
-import math
 import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
 from numba import njit
+from scipy.spatial import cKDTree
 
 from ..geometry import path_length, shortest_through_disks
 from ..stop import Stop
-from .local_search import double_bridge, route_search, seed_state
+from .disk_rounds import disk_rounds, segment_gap
+from .local_search import route_search, seed_state
 from .problem import NodePaths, RoutingProblem, RoutingStats
 from .solve import solve_routing
 
@@ -21,7 +22,6 @@ __all__ = ["CloseEnoughTour", "CloseEnoughStats", "solve_close_enough"]
 
 log = logging.getLogger("tourplan")
 
-_KICK_WINDOW = 12  # a kick swaps two runs within this many turning points
 # Kicks per turning point of each re-ordering inside an alternation. A few suffice there (the
 # order only moves near the last double bridge): at 15 rather than 100, 3-5 x as many double
 # bridges fit in 10 s, and on 7 of Mennell's instances the gap to the best known fell from
@@ -37,16 +37,22 @@ _LOCAL_SHARE = 0.5
 # of both radii (0: through the centres). With 0.3 added, rat195rdmRad came within 0.01 % of
 # its best known where both other starts led to 3.9 % (10 CPU-seconds, 2-core EPYC).
 _START_SHRINKS = (0.0, 0.3)
+# Ruin and recreate (`disk_rounds`): a round cuts out up to this many disks near one another;
+# rounds run in batches of _ROUND_BATCH (one `stop.grant`), accepted within a threshold of
+# the best that falls from _THRESHOLD to 0 over the budget.
+_RUIN = 10
+_ROUND_BATCH = 50
+_THRESHOLD = 0.01
 
 
 @dataclass(frozen=True)
 class CloseEnoughStats:
-    """routing: the first order's routing; lengths: the best length after each alternation
-    (the two starts, then each kick); kicks: kick rounds run."""
+    """routing: the first order's routing; lengths: the best length after the alternations
+    from each start; rounds: ruin-and-recreate rounds run."""
 
     routing: RoutingStats | None
     lengths: tuple[float, ...]
-    kicks: int
+    rounds: int
     turning_points: int
     wall_s: float
 
@@ -71,14 +77,6 @@ def _closed_length(depot: np.ndarray, points: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def _segment_gap(cx: float, cy: float, ax: float, ay: float, bx: float, by: float) -> float:
-    """Distance from (cx, cy) to the segment a -> b."""
-    dx, dy = bx - ax, by - ay
-    t = min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy) / max(dx * dx + dy * dy, 1e-300)))
-    return math.hypot(cx - ax - t * dx, cy - ay - t * dy)
-
-
-@njit(cache=True)
 def _nearest_segments(centres: np.ndarray, starts: np.ndarray,
                       ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For each centre, the distance to the nearest of the segments starts[k] -> ends[k]
@@ -87,7 +85,7 @@ def _nearest_segments(centres: np.ndarray, starts: np.ndarray,
     nearest = np.zeros(centres.shape[0], dtype=np.int64)
     for k in range(starts.shape[0]):
         for i in range(centres.shape[0]):
-            gap = _segment_gap(centres[i, 0], centres[i, 1], starts[k, 0], starts[k, 1],
+            gap = segment_gap(centres[i, 0], centres[i, 1], starts[k, 0], starts[k, 1],
                                ends[k, 0], ends[k, 1])
             if gap < gaps[i]:
                 gaps[i], nearest[i] = gap, k
@@ -138,18 +136,18 @@ def _drop_compiled(centres: np.ndarray, radii: np.ndarray, ring: np.ndarray,
         for j in range(centres.shape[0]):
             cx, cy = centres[j, 0], centres[j, 1]
             near = radii[j] * (1 + 1e-9)
-            if (_segment_gap(cx, cy, ring[a, 0], ring[a, 1], ring[k, 0], ring[k, 1]) > near
-                    and _segment_gap(cx, cy, ring[k, 0], ring[k, 1], ring[b, 0], ring[b, 1])
+            if (segment_gap(cx, cy, ring[a, 0], ring[a, 1], ring[k, 0], ring[k, 1]) > near
+                    and segment_gap(cx, cy, ring[k, 0], ring[k, 1], ring[b, 0], ring[b, 1])
                     > near):
                 continue  # not at risk
             reach = radii[j] * (1 - 1e-9)
-            if _segment_gap(cx, cy, ring[a, 0], ring[a, 1], ring[b, 0], ring[b, 1]) <= reach:
+            if segment_gap(cx, cy, ring[a, 0], ring[a, 1], ring[b, 0], ring[b, 1]) <= reach:
                 continue  # the chord touches it
             touched = False
             s = 0
             while s != size - 1:  # the other legs of the current tour
                 t = next_of[s]
-                if s != a and s != k and _segment_gap(cx, cy, ring[s, 0], ring[s, 1],
+                if s != a and s != k and segment_gap(cx, cy, ring[s, 0], ring[s, 1],
                                                       ring[t, 0], ring[t, 1]) <= reach:
                     touched = True
                     break
@@ -198,15 +196,17 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
     disk left untouched is put back where it is cheapest); the order is re-optimised as a tour
     through the remaining points (iterated local search). Alternation starts from the routing
     order and from tours through the centres (_START_SHRINKS); after a step that changes the
-    order only locally, only the changed runs' turning points are solved again. The best tour
-    that touches every disk is returned; `order` lists only the disks that have a turning
-    point, the others are crossed in passing.
+    order only locally, only the changed runs' turning points are solved again. The best of
+    them is improved by compiled ruin-and-recreate rounds (`disk_rounds`), whose best tour
+    gets its turning points solved whole at the end. The best tour that touches every disk is
+    returned; `order` lists only the disks that have a turning point, the others are crossed
+    in passing.
 
     Budget: the first order gets half the seconds and 100 kicks per disk (at most 20,000) of
-    its one-vehicle search; then one iteration of `stop` is one kick round (a double bridge of
-    the best order and up to `passes` alternations from there, each re-ordering with
-    _REORDER_KICKS_PER_DISK kicks per turning point). Alternation passes end early
-    only when a clocked stop runs out.
+    its one-vehicle search; the alternations run to the end (`passes` at most from each
+    start, each re-ordering with _REORDER_KICKS_PER_DISK kicks per turning point), ending
+    early only when a clocked stop runs out; then one iteration of `stop` is one
+    ruin-and-recreate round.
     """
     started = time.perf_counter()  # for the statistics only
     centres = np.asarray(centres, dtype=float).reshape(-1, 2)
@@ -297,23 +297,51 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
                                               kicks=_first_kicks(n), stall=10**9,
                                               state=state)) - 1)
     best = min((alternate(*covering(o, turning(o))) for o in starts), key=lambda b: b[0])
-    kicks = 0
-    while len(best[1]) >= 8 and not stop():
-        # Perturb the best order by a local double bridge, then alternate again from there.
-        order = double_bridge(best[1], state, window=_KICK_WINDOW)
-        kicks += 1
-        trial = alternate(*covering(order, turning(order, best[1:])))
-        if trial[0] < best[0] * (1 - 1e-9):
-            best = trial
+    best, rounds = _ruin_and_recreate(centres, radii, depot, best, stop.share(1.0), state)
     length, order, points = best
     whole = covering(order, turning(order))  # the best order's points solved as a whole
     if _closed_length(depot, whole[1]) < length:
         order, points = whole
         length = _closed_length(depot, points)
-    stats = CloseEnoughStats(routes.stats, tuple(history), kicks, len(order),
+    stats = CloseEnoughStats(routes.stats, tuple(history), rounds, len(order),
                              time.perf_counter() - started)
     log.info("close-enough tour: %.6g after %d passes", length, len(history) - 1)
     return CloseEnoughTour(tuple(int(i) for i in order), points, length, stats)
+
+
+def _ruin_and_recreate(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray,
+                       best: tuple[float, np.ndarray, np.ndarray], stop: Stop,
+                       state: np.ndarray) -> tuple[tuple[float, np.ndarray, np.ndarray], int]:
+    """`disk_rounds` from the tour `best` (length, order, turning points) for as long as
+    `stop` grants rounds, in batches; the threshold of its record-to-record acceptance falls
+    linearly from _THRESHOLD to 0 over the budget. Returns the best tour and the rounds run."""
+    n = len(centres)
+    capacity = n + 2
+    ring, ids = np.empty((capacity, 2)), np.full(capacity, -1, dtype=np.int64)
+    size = len(best[1]) + 2
+    ring[0] = ring[size - 1] = depot
+    ring[1:size - 1], ids[1:size - 1] = best[2], best[1]
+    best_ring, best_ids = ring.copy(), ids.copy()
+    best_size = size
+    near = cKDTree(centres).query(centres, k=min(n, _RUIN))[1].reshape(n, -1).astype(np.int64)
+    rounds = 0
+    while size >= 3 and (granted := stop.grant(_ROUND_BATCH)):
+        threshold = _THRESHOLD * (1.0 - _progress(stop))
+        size, best_size, _ = disk_rounds(centres, radii, near, ring, ids, size, granted,
+                                         threshold, best_ring, best_ids, best_size, state)
+        rounds += granted
+    order, points = best_ids[1:best_size - 1].copy(), best_ring[1:best_size - 1].copy()
+    return (_closed_length(depot, points), order, points), rounds
+
+
+def _progress(stop: Stop) -> float:
+    """The share of `stop`'s budget spent: of its seconds, or of its iterations, the larger."""
+    spent = 0.0
+    if stop.seconds is not None:
+        spent = 1.0 - stop.remaining_seconds() / stop.seconds
+    if stop.iterations is not None:
+        spent = max(spent, stop.used / stop.iterations)
+    return min(1.0, spent)
 
 
 def _first_kicks(size: int) -> int:

@@ -22,8 +22,7 @@ from ..stop import Stop
 from .point_costs import PointCosts
 from .problem import NodePaths
 
-__all__ = ["seed_state", "random_below", "route_search", "optimise_route", "improve_route",
-           "double_bridge"]
+__all__ = ["seed_state", "random_below", "route_search", "optimise_route", "improve_route"]
 
 _MAX_COMPILED_ROUTE = 5000  # longer routes use the numpy fallback (a dense L x L local matrix)
 _SEED_MIX = 0x9E3779B97F4A7C15
@@ -357,16 +356,6 @@ def random_below(state: np.ndarray, n: int) -> int:
     """A random integer in [0, n) from the xorshift state (0 when n < 1); compiled, so that
     compiled searches draw from it too."""
     return _xorshift(state) % max(1, n)
-
-
-def double_bridge(order: np.ndarray, state: np.ndarray, *, window: int) -> np.ndarray:
-    """`order` (at least 3 entries) kicked by the search's double bridge, with both of its
-    ends free to move (they sit between two fixed sentinels)."""
-    size = len(order) + 2
-    path = np.arange(size, dtype=np.int64)
-    _double_bridge(path, np.arange(size, dtype=np.int64), state, window,
-                   np.empty(size, dtype=np.int64))
-    return np.asarray(order)[path[1:-1] - 1]
 
 
 def route_search(paths: NodePaths, v: int, order: Sequence[int], *, kicks: int, stall: int,

@@ -270,11 +270,32 @@ def _alike_fleet(seed: int) -> Mission:
 @pytest.mark.parametrize("seed", range(9))
 def test_alike_fleets_are_bounded_by_the_brute_force_min_max(seed):
     """Low-snr targets are served by flying through their centres, so the best min-max
-    assignment of centres to the vehicles (by enumeration) bounds t_f* from above."""
+    assignment of centres to the vehicles (by enumeration) bounds t_f* from above; with so few
+    targets the split block solves that min-max itself (at radii R_j(T)), so the bound is
+    within 1 % of it (0.998 on seeds 2 and 8, where the other blocks reach 0.963 and 0.932)."""
     mission = _alike_fleet(seed)
     optimum = min(max(lengths) for lengths in _assignments(mission).values())
+    optimum /= mission.vehicles[0].speed
     bound = lower_bound(mission)
-    assert 0.0 < bound.seconds <= optimum / mission.vehicles[0].speed
+    assert 0.99 * optimum <= bound.seconds <= optimum
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_split_is_the_min_max_over_every_assignment(seed):
+    """`_split` against enumeration: the least over every assignment of N items to the
+    vehicles (a vehicle per item) of the largest floor, for a fleet of kinds (tables differ)
+    and for one kind (tables equal, where only splits holding the first item left are tried)."""
+    from tourplan.bounds.splits import _split
+
+    rng = np.random.default_rng(seed)
+    size, vehicles = int(rng.integers(2, 7)), int(rng.integers(1, 4))
+    for tables in (rng.uniform(0.0, 10.0, (vehicles, 2**size)),
+                   np.repeat(rng.uniform(0.0, 10.0, (1, 2**size)), vehicles, axis=0)):
+        brute = min(max(tables[v, sum(1 << j for j in range(size) if labels[j] == v)]
+                        for v in range(vehicles))
+                    for labels in itertools.product(range(vehicles), repeat=size))
+        alike = bool((tables == tables[0]).all())
+        assert _split(tables, alike) == pytest.approx(brute, rel=1e-12)
 
 
 @pytest.mark.parametrize("seed", range(9))

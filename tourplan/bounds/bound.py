@@ -8,7 +8,8 @@ bracketing and bisection on the cheap blocks (fixed ends, reach, spanning tree, 
 one vehicle's path through targets it must share, shared.py),
 then the Held-Karp block, whose multipliers are improved by subgradient steps while T moves:
 a T is refuted as soon as one iterate's Lagrangian exceeds what the fleet can fly,
-T sum_v V_v; the largest refuted T is kept.
+T sum_v V_v; the largest refuted T is kept. Last, the split block (the exact min-max of a few
+targets, splits.py) raises it by a bisection of its own.
 
 Requirements are those the verifier accepts (collected >= required (1 - 1e-6)), so the bound
 holds for every plan `verify` passes. Turn radii and initial headings only remove paths: the
@@ -30,6 +31,7 @@ from ..stop import Stop
 from ..verification import SATISFACTION_TOLERANCE
 from .approach import Approach
 from .shared import SharedVehicle
+from .splits import Splits
 from .trees import PathGraph, PolyakSteps, spanning_tree
 
 __all__ = ["LowerBound", "lower_bound"]
@@ -39,6 +41,7 @@ log = logging.getLogger("tourplan")
 DENSE_MAX = 3000  # targets above which no N x N matrix is formed (neighbour bound only)
 SUBSET_ABOVE = 10_000  # targets above which a subset of this many is bounded
 _RELATIVE = 1e-4  # bisection stops when the bracket is this narrow (relative)
+_SPLIT_RELATIVE = 1e-3  # the same for the split block (each of its steps costs ~30 ms)
 _DOUBLINGS = 200
 _SAFETY = 1.0 - 1e-9  # rounding allowance on the reported bound
 _PATIENCE = 10  # Held-Karp steps without improvement before the step is halved
@@ -76,6 +79,7 @@ class _Blocks:
         self.approach = Approach(mission, mission.required * (1.0 - SATISFACTION_TOLERANCE))
         self.graph = PathGraph(mission, dense=len(mission.targets) <= DENSE_MAX)
         self.shared = SharedVehicle(mission)
+        self.splits = Splits(mission)
         self.capacity = float(sum(v.speed for v in mission.vehicles))
         self.end = max((math.dist(v.start, v.end) / v.speed for v in mission.vehicles
                         if v.end is not None), default=0.0)
@@ -145,8 +149,35 @@ def lower_bound(mission: Mission, *, stop: Stop | None = None) -> LowerBound:
         details.update(held_karp=raised, iterations=steps)
         if raised > low:
             low, block = raised, "held-karp"
+    if blocks.splits.active:
+        raised = _split_bound(blocks, low, high)
+        details["split"] = raised
+        if raised > low:
+            low, block = raised, "split"
     log.debug("lower bound %.6g s (%s), %s", low, block, details)
     return LowerBound(low * _SAFETY, block, details)
+
+
+def _split_bound(blocks: _Blocks, low: float, high: float) -> float:
+    """The largest T the split block refutes (low if none), by bisection to _SPLIT_RELATIVE:
+    refuted means the split value at R_j(T) exceeds T (splits.py). Probed first at
+    max(low, high), where every R_j is finite (the cheap blocks let `high` pass); the value
+    there, when it refutes, is a T that it does not (the value falls as T grows)."""
+    def value(seconds: float) -> float:
+        return blocks.splits.seconds(blocks.approach.radii(seconds))
+
+    probe = max(low, high)
+    if (above := value(probe)) > probe:
+        low, high = probe, above
+    else:
+        high = probe
+    while high - low > _SPLIT_RELATIVE * high:
+        middle = 0.5 * (low + high)
+        if value(middle) > middle:
+            low = middle
+        else:
+            high = middle
+    return low
 
 
 def _bound_subset(mission: Mission) -> np.ndarray:

@@ -41,6 +41,8 @@ _START_SHRINKS = (0.0, 0.3)
 # rounds run in batches of _ROUND_BATCH (one `stop.grant`), accepted within a threshold of
 # the best that falls from _THRESHOLD to 0 over the budget.
 _RUIN = 10
+# The first order's share of the seconds.
+_FIRST_SHARE = 0.5
 _ROUND_BATCH = 50
 _THRESHOLD = 0.01
 
@@ -220,7 +222,8 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
     ring_radii = np.r_[0.0, radii]
     costs = np.maximum(spans - ring_radii[:, None] - ring_radii[None, :], 0.0)
     problem = RoutingProblem(costs, tuple(range(1, n + 1)), (0,), (0,), (1.0,))
-    routes = solve_routing(problem, stop=stop.share(0.5, iterations=_first_kicks(n)), seed=seed)
+    routes = solve_routing(problem, stop=stop.share(_FIRST_SHARE, iterations=_first_kicks(n)),
+                           seed=seed)
     state = seed_state(seed)
 
     def turning(order: np.ndarray, before: tuple[np.ndarray, np.ndarray] | None = None

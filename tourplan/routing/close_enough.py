@@ -37,14 +37,17 @@ _LOCAL_SHARE = 0.5
 # of both radii (0: through the centres). With 0.3 added, rat195rdmRad came within 0.01 % of
 # its best known where both other starts led to 3.9 % (10 CPU-seconds, 2-core EPYC).
 _START_SHRINKS = (0.0, 0.3)
-# Ruin and recreate (`disk_rounds`): a round cuts out up to this many disks near one another;
-# rounds run in batches of _ROUND_BATCH (one `stop.grant`), accepted within a threshold of
-# the best that falls from _THRESHOLD to 0 over the budget.
-_RUIN = 10
-# The first order's share of the seconds.
-_FIRST_SHARE = 0.5
-_ROUND_BATCH = 50
+# Ruin and recreate (`disk_rounds`): a round cuts out up to _RUIN disks near one another
+# (1-16, at random); rounds run in batches of _ROUND_WORK / disks (one `stop.grant` each),
+# accepted within a threshold of the best that falls from _THRESHOLD to 0 over the budget.
+# Measured at 10 s on 9 of Mennell's instances, seeds 0-1 (2-core EPYC, one core): mean gap
+# 0.74 / 0.49 / 0.22 / 0.26 / 0.34 % with up to 6 / 10 / 16 / 24 / 32 disks cut out;
+# thresholds 0.3 % and 3 % gave 0.76 % and 0.51 % (with 10).
+_RUIN = 16
+_ROUND_WORK = 10_000
 _THRESHOLD = 0.01
+# The first order's share of the seconds (0.2 instead measured the same: 0.215 %).
+_FIRST_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -328,7 +331,8 @@ def _ruin_and_recreate(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
     best_size = size
     near = cKDTree(centres).query(centres, k=min(n, _RUIN))[1].reshape(n, -1).astype(np.int64)
     rounds = 0
-    while size >= 3 and (granted := stop.grant(_ROUND_BATCH)):
+    batch = max(1, _ROUND_WORK // n)
+    while size >= 3 and (granted := stop.grant(batch)):
         threshold = _THRESHOLD * (1.0 - _progress(stop))
         size, best_size, _ = disk_rounds(centres, radii, near, ring, ids, size, granted,
                                          threshold, best_ring, best_ids, best_size, state)

@@ -159,18 +159,19 @@ def _repair(centres: np.ndarray, radii: np.ndarray, ring: np.ndarray, ids: np.nd
 
 @njit(cache=True)
 def _two_opt(ring: np.ndarray, ids: np.ndarray, size: int) -> None:
-    """First-improvement 2-opt on the fixed turning points (depot ends stay), to no gain."""
-    improved = True
-    while improved:
-        improved = False
+    """First-improvement 2-opt on the fixed turning points (depot ends stay), to no gain
+    above 1e-10 of the legs swapped (at most `size` passes: rounding cannot make it cycle)."""
+    improved, passes = True, 0
+    while improved and passes < size:
+        improved, passes = False, passes + 1
         for i in range(size - 3):
             ax, ay, bx, by = ring[i, 0], ring[i, 1], ring[i + 1, 0], ring[i + 1, 1]
             ab = math.hypot(bx - ax, by - ay)
             for j in range(i + 2, size - 1):
                 cx, cy, dx, dy = ring[j, 0], ring[j, 1], ring[j + 1, 0], ring[j + 1, 1]
-                gain = (ab + math.hypot(dx - cx, dy - cy) - math.hypot(cx - ax, cy - ay)
-                        - math.hypot(dx - bx, dy - by))
-                if gain > 1e-10 * ab:
+                cd = math.hypot(dx - cx, dy - cy)
+                gain = ab + cd - math.hypot(cx - ax, cy - ay) - math.hypot(dx - bx, dy - by)
+                if gain > 1e-10 * (ab + cd):
                     lo, hi = i + 1, j
                     while lo < hi:
                         for axis in range(2):

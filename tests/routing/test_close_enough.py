@@ -155,3 +155,14 @@ def test_ruin_and_recreate_rounds_keep_every_disk_touched(seed):
     again = run()
     np.testing.assert_array_equal(ring, again[0])
     assert length == again[2]
+
+
+def test_disks_that_all_hold_the_depot_need_no_tour():
+    """Every disk holds the depot: the tour never leaves it (length 0); this crashed the
+    re-ordering of an order that dropping had left empty."""
+    rng = np.random.default_rng(3)
+    centres = rng.uniform(-10, 10, (12, 2))
+    centres[:4] = centres[0]  # coincident centres too
+    tour = solve_close_enough(centres, np.full(12, 50.0), np.zeros(2), stop=Stop(iterations=20))
+    assert tour.length == pytest.approx(0.0, abs=1e-9)
+    assert _touches(tour.points, centres, np.full(12, 50.0))

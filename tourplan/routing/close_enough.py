@@ -283,7 +283,7 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
             kicks = _REORDER_KICKS_PER_DISK * size
             relabelled = route_search(through, 0, list(range(1, size + 1)), kicks=kicks,
                                       stall=kicks, state=state)
-            candidate = order[np.asarray(relabelled) - 1]
+            candidate = order[np.asarray(relabelled, dtype=int) - 1]
             if not np.array_equal(candidate, order):
                 order, points = covering(candidate, turning(candidate, (order, points)))
             length = _closed_length(depot, points)

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -22,8 +21,6 @@ from .solve import solve_routing
 __all__ = ["CloseEnoughTour", "CloseEnoughStats", "solve_close_enough"]
 
 log = logging.getLogger("tourplan")
-
-_Solution = tuple[float, np.ndarray, np.ndarray]  # length, order, turning points
 
 # Kicks per turning point of each re-ordering inside an alternation. A few suffice there (the
 # order only moves near the last double bridge): at 15 rather than 100, 3-5 x as many double
@@ -47,8 +44,6 @@ _START_SHRINKS = (0.0, 0.3)
 # 0.74 / 0.49 / 0.22 / 0.26 / 0.34 % with up to 6 / 10 / 16 / 24 / 32 disks cut out;
 # thresholds 0.3 % and 3 % gave 0.76 % and 0.51 % (with 10).
 _RUIN = 16
-# Rounds per disk without a new best after which the best tour is re-ordered by the alternation.
-_STALL_PER_DISK = 10
 _ROUND_WORK = 10_000
 _THRESHOLD = 0.01
 # The first order's share of the seconds (0.2 instead measured the same: 0.215 %).
@@ -57,9 +52,8 @@ _FIRST_SHARE = 0.5
 
 @dataclass(frozen=True)
 class CloseEnoughStats:
-    """routing: the first order's routing; lengths: the best length after each alternation
-    (from each start, then from the rounds' best tour whenever they stall); rounds:
-    ruin-and-recreate rounds run."""
+    """routing: the first order's routing; lengths: the best length after the alternations
+    from each start; rounds: ruin-and-recreate rounds run."""
 
     routing: RoutingStats | None
     lengths: tuple[float, ...]
@@ -208,9 +202,8 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
     through the remaining points (iterated local search). Alternation starts from the routing
     order and from tours through the centres (_START_SHRINKS); after a step that changes the
     order only locally, only the changed runs' turning points are solved again. The best of
-    them is improved by compiled ruin-and-recreate rounds (`disk_rounds`), with an
-    alternation from their best tour whenever they stall; the best tour gets its turning
-    points solved whole at the end. The best tour that touches every disk is
+    them is improved by compiled ruin-and-recreate rounds (`disk_rounds`), whose best tour
+    gets its turning points solved whole at the end. The best tour that touches every disk is
     returned; `order` lists only the disks that have a turning point, the others are crossed
     in passing.
 
@@ -310,8 +303,7 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
                                               kicks=_first_kicks(n), stall=10**9,
                                               state=state)) - 1)
     best = min((alternate(*covering(o, turning(o))) for o in starts), key=lambda b: b[0])
-    best, rounds = _ruin_and_recreate(centres, radii, depot, best, stop.share(1.0), state,
-                                      lambda tour: alternate(tour[1], tour[2]))
+    best, rounds = _ruin_and_recreate(centres, radii, depot, best, stop.share(1.0), state)
     length, order, points = best
     whole = covering(order, turning(order))  # the best order's points solved as a whole
     if _closed_length(depot, whole[1]) < length:
@@ -325,52 +317,28 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
 
 def _ruin_and_recreate(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray,
                        best: tuple[float, np.ndarray, np.ndarray], stop: Stop,
-                       state: np.ndarray, alternate: Callable[[_Solution], _Solution]
-                       ) -> tuple[_Solution, int]:
+                       state: np.ndarray) -> tuple[tuple[float, np.ndarray, np.ndarray], int]:
     """`disk_rounds` from the tour `best` (length, order, turning points) for as long as
     `stop` grants rounds, in batches; the threshold of its record-to-record acceptance falls
-    linearly from _THRESHOLD to 0 over the budget. After _STALL_PER_DISK x disks rounds
-    without a new best, the best tour goes through `alternate` (the SOCP and a re-ordering
-    through its points: moves the rounds do not make), and the rounds go on from its result
-    when that is shorter. Returns the best tour and the rounds run."""
+    linearly from _THRESHOLD to 0 over the budget. Returns the best tour and the rounds run."""
     n = len(centres)
     capacity = n + 2
     ring, ids = np.empty((capacity, 2)), np.full(capacity, -1, dtype=np.int64)
+    size = len(best[1]) + 2
+    ring[0] = ring[size - 1] = depot
+    ring[1:size - 1], ids[1:size - 1] = best[2], best[1]
     best_ring, best_ids = ring.copy(), ids.copy()
-
-    def load(tour: _Solution) -> int:
-        size = len(tour[1]) + 2
-        for points, labels in ((ring, ids), (best_ring, best_ids)):
-            points[0] = points[size - 1] = depot
-            points[1:size - 1], labels[1:size - 1] = tour[2], tour[1]
-        return size
-
-    size = best_size = load(best)
+    best_size = size
     near = cKDTree(centres).query(centres, k=min(n, _RUIN))[1].reshape(n, -1).astype(np.int64)
-    rounds = stalled = 0
-    length = best[0]
+    rounds = 0
     batch = max(1, _ROUND_WORK // n)
     while size >= 3 and (granted := stop.grant(batch)):
         threshold = _THRESHOLD * (1.0 - _progress(stop))
-        size, best_size, reached = disk_rounds(centres, radii, near, ring, ids, size, granted,
-                                               threshold, best_ring, best_ids, best_size, state)
+        size, best_size, _ = disk_rounds(centres, radii, near, ring, ids, size, granted,
+                                         threshold, best_ring, best_ids, best_size, state)
         rounds += granted
-        stalled = 0 if reached < length else stalled + granted
-        length = min(length, reached)
-        if stalled >= _STALL_PER_DISK * n:
-            current = _tour(depot, best_ids, best_ring, best_size)
-            polished = alternate(current)
-            if polished[0] < current[0] * (1 - 1e-9):
-                size = best_size = load(polished)
-                length = polished[0]
-            stalled = 0
-    return _tour(depot, best_ids, best_ring, best_size), rounds
-
-
-def _tour(depot: np.ndarray, ids: np.ndarray, ring: np.ndarray, size: int) -> _Solution:
-    """(length, order, turning points) of ring[:size] (the depot at both ends)."""
-    order, points = ids[1:size - 1].copy(), ring[1:size - 1].copy()
-    return _closed_length(depot, points), order, points
+    order, points = best_ids[1:best_size - 1].copy(), best_ring[1:best_size - 1].copy()
+    return (_closed_length(depot, points), order, points), rounds
 
 
 def _progress(stop: Stop) -> float:

@@ -306,7 +306,10 @@ def solve_close_enough(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
     best, rounds = _ruin_and_recreate(centres, radii, depot, best, stop.share(1.0), state)
     length, order, points = best
     whole = covering(order, turning(order))  # the best order's points solved as a whole
-    if _closed_length(depot, whole[1]) < length:
+    missed = _uncovered(centres, radii, np.vstack([depot, points, depot]))
+    if len(missed):  # never returned: `covering` made `whole` touch every disk
+        log.warning("close-enough tour: the rounds' best misses %d disks; re-solved", len(missed))
+    if len(missed) or _closed_length(depot, whole[1]) < length:
         order, points = whole
         length = _closed_length(depot, points)
     stats = CloseEnoughStats(routes.stats, tuple(history), rounds, len(order),

@@ -6,9 +6,9 @@ disk for that leg), undoes crossings (2-opt), and slides each turning point to t
 of its disk between its two neighbours. That slide is coordinate descent on the convex
 problem the SOCP of `shortest_through_disks` solves, so repeated it tends to the SOCP's
 points for the order; a turning point whose neighbours' chord touches its disk anyway is cut
-out (any disk that loses its touch is put back by the same insertion). A round costs tens of
-microseconds where a re-ordering through fixed points and an SOCP cost tens of milliseconds,
-and unlike them it moves the disks a tour crosses in passing.
+out (any disk that loses its touch is put back by the same insertion). On Mennell's instances
+of up to 200 disks a round costs 0.3-1.3 ms, where a kick (a re-ordering through fixed points
+and an SOCP) cost 25-60 ms, and unlike them it moves the disks a tour crosses in passing.
 """
 
 from __future__ import annotations

@@ -55,6 +55,27 @@ def test_both_the_first_reached_stops():
     assert other()
 
 
+def test_spent_is_the_larger_share_of_iterations_or_seconds():
+    """What a budget has used (the falling thresholds of the searches): its iterations' share
+    without reading any clock, else the larger of that and the clock's share."""
+    def clock() -> float:
+        raise AssertionError("an iteration budget read the clock")
+
+    counted = Stop(iterations=10, clock=clock)
+    counted.grant(3)
+    assert counted.spent() == pytest.approx(0.3)
+    fake = FakeClock()
+    both = Stop(seconds=4.0, iterations=10, clock=fake)
+    both.grant(2)
+    fake.now = 1.0
+    assert both.spent() == pytest.approx(0.25)
+    fake.now = 3.0
+    both.grant(1)
+    assert both.spent() == pytest.approx(0.75)
+    fake.now = 9.0
+    assert both.spent() == 1.0
+
+
 def test_a_share_gets_a_fraction_of_what_is_left():
     """A phase's share is a fraction of the remaining seconds and iterations."""
     clock = FakeClock()

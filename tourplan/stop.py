@@ -102,6 +102,15 @@ class Stop:
             return math.inf
         return max(0, self.iterations - self.used)
 
+    def spent(self) -> float:
+        """The share of the budget used: of its iterations, or of its seconds, whichever is
+        more (the clock is read only when the budget has one)."""
+        share = 0.0 if self.iterations is None else self.used / self.iterations
+        if self._ends_at is not None:
+            assert self.seconds is not None
+            share = max(share, 1.0 - self.remaining_seconds() / self.seconds)
+        return share
+
     def checkpoint(self) -> None:
         """Raise OutOfTime when this budget's deadline has passed (see `Deadline`)."""
         if self.deadline is not None:

@@ -22,10 +22,10 @@ __all__ = ["CloseEnoughTour", "CloseEnoughStats", "solve_close_enough"]
 
 log = logging.getLogger("tourplan")
 
-# Kicks per turning point of each re-ordering inside an alternation. A few suffice there (the
-# order only moves near the last double bridge): at 15 rather than 100, 3-5 x as many double
-# bridges fit in 10 s, and on 7 of Mennell's instances the gap to the best known fell from
-# 0.7-8.5 % to 0.1-6.2 % (10 s each, 2-core EPYC under load).
+# Kicks per turning point of each re-ordering inside an alternation. Measured when the
+# alternations followed double-bridge kicks of the best order (which the ruin-and-recreate
+# rounds replaced): at 15 rather than 100, 3-5 x as many kicks fit in 10 s, and on 7 of
+# Mennell's instances the gap to the best known fell from 0.7-8.5 % to 0.1-6.2 %.
 _REORDER_KICKS_PER_DISK = 15
 # A changed order re-solves its turning points only around what changed: the runs of
 # positions whose disk or neighbours differ from the tour it came from, widened by this many
@@ -91,7 +91,7 @@ def _nearest_segments(centres: np.ndarray, starts: np.ndarray,
     for k in range(starts.shape[0]):
         for i in range(centres.shape[0]):
             gap = segment_gap(centres[i, 0], centres[i, 1], starts[k, 0], starts[k, 1],
-                               ends[k, 0], ends[k, 1])
+                              ends[k, 0], ends[k, 1])
             if gap < gaps[i]:
                 gaps[i], nearest[i] = gap, k
     return gaps, nearest
@@ -153,7 +153,7 @@ def _drop_compiled(centres: np.ndarray, radii: np.ndarray, ring: np.ndarray,
             while s != size - 1:  # the other legs of the current tour
                 t = next_of[s]
                 if s != a and s != k and segment_gap(cx, cy, ring[s, 0], ring[s, 1],
-                                                      ring[t, 0], ring[t, 1]) <= reach:
+                                                     ring[t, 0], ring[t, 1]) <= reach:
                     touched = True
                     break
                 s = t
@@ -336,22 +336,12 @@ def _ruin_and_recreate(centres: np.ndarray, radii: np.ndarray, depot: np.ndarray
     rounds = 0
     batch = max(1, _ROUND_WORK // n)
     while size >= 3 and (granted := stop.grant(batch)):
-        threshold = _THRESHOLD * (1.0 - _progress(stop))
+        threshold = _THRESHOLD * (1.0 - stop.spent())
         size, best_size, _ = disk_rounds(centres, radii, near, ring, ids, size, granted,
                                          threshold, best_ring, best_ids, best_size, state)
         rounds += granted
     order, points = best_ids[1:best_size - 1].copy(), best_ring[1:best_size - 1].copy()
     return (_closed_length(depot, points), order, points), rounds
-
-
-def _progress(stop: Stop) -> float:
-    """The share of `stop`'s budget spent: of its seconds, or of its iterations, the larger."""
-    spent = 0.0
-    if stop.seconds is not None:
-        spent = 1.0 - stop.remaining_seconds() / stop.seconds
-    if stop.iterations is not None:
-        spent = max(spent, stop.used / stop.iterations)
-    return min(1.0, spent)
 
 
 def _first_kicks(size: int) -> int:

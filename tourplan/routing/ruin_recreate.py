@@ -87,7 +87,7 @@ def improve_min_max(problem: RoutingProblem, orders: Sequence[Sequence[int]], *,
     phase = stop.share(1.0)  # the descent's threshold falls over what is left of the budget
     stall, stall_limit = 0, _STALL_BASE + _STALL_PER_VISIT * len(problem.visits)
     while stall < stall_limit and not phase():
-        stall = 0 if search.round(_THRESHOLD * max(0.0, 1.0 - _spent(phase))) else stall + 1
+        stall = 0 if search.round(_THRESHOLD * max(0.0, 1.0 - phase.spent())) else stall + 1
     if stall >= stall_limit:  # stalled with budget left
         _cycles(search, phase, _CYCLE_BASE + _CYCLE_PER_VISIT * len(problem.visits))
     best_orders = [route_search(paths, v, o, kicks=20 * len(o), stall=2000, state=state)
@@ -111,16 +111,6 @@ def _cycles(search: _RuinRecreate, phase: Stop, length: int) -> None:
             found = search.round(top * (1.0 - (step + 1) / length)) or found
         fruitless = 0 if found else fruitless + 1
         cycle += 1
-
-
-def _spent(stop: Stop) -> float:
-    """The share of `stop` used: of its iterations, or of its seconds, whichever is more
-    (the clock is read only when the stop has one)."""
-    spent = 0.0 if stop.iterations is None else stop.used / stop.iterations
-    if stop.clocked:
-        assert stop.seconds is not None
-        spent = max(spent, 1.0 - stop.remaining_seconds() / stop.seconds)
-    return spent
 
 
 def _key(times: np.ndarray) -> tuple[float, float]:

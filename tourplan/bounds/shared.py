@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
@@ -32,10 +33,36 @@ from scipy.spatial.distance import cdist
 
 from ..mission import Mission
 
-__all__ = ["SharedVehicle"]
+__all__ = ["FleetKinds", "SharedVehicle"]
 
 _ORDERS = 10_000  # visiting orders (subsets x permutations) per set size, at most
 _CANDIDATES = 128  # targets considered for the sets: those with the largest one-target floor
+
+
+@dataclass(frozen=True)
+class FleetKinds:
+    """The fleet's vehicles by kind: vehicles alike in start, end and speed have the same
+    floors, so the blocks bound one column per kind (rows in np.unique's order)."""
+
+    starts: np.ndarray
+    ends: np.ndarray  # the start again where the end is free
+    fixed: np.ndarray  # whether the kind's end is fixed
+    speed: np.ndarray
+    kind_of: np.ndarray  # each vehicle's kind
+
+    @classmethod
+    def of(cls, mission: Mission) -> FleetKinds:
+        rows = np.array([(*v.start, *(v.end or v.start), v.end is not None, v.speed)
+                         for v in mission.vehicles])
+        kinds, kind_of = np.unique(rows, axis=0, return_inverse=True)
+        return cls(kinds[:, :2], kinds[:, 2:4], kinds[:, 4] > 0, kinds[:, 5],
+                   kind_of.reshape(-1))
+
+    def farthest_first(self, centres: np.ndarray) -> np.ndarray:
+        """Target indices by their one-target floor at radius 0, largest first: the time the
+        fastest kind takes to reach the target (and go on to its fixed end)."""
+        alone = cdist(centres, self.starts) + np.where(self.fixed, cdist(centres, self.ends), 0.0)
+        return np.argsort(-(alone / self.speed).min(axis=1), kind="stable")
 
 
 class SharedVehicle:
@@ -44,14 +71,11 @@ class SharedVehicle:
 
     def __init__(self, mission: Mission) -> None:
         vehicles = len(mission.vehicles)
-        # Vehicles alike in start, end and speed have the same floors: one column per kind.
-        kinds = np.unique(np.array([(*v.start, *(v.end or v.start), v.end is not None, v.speed)
-                                    for v in mission.vehicles]), axis=0)
-        starts, ends, fixed, self.speed = kinds[:, :2], kinds[:, 2:4], kinds[:, 4] > 0, kinds[:, 5]
+        kinds = FleetKinds.of(mission)
+        starts, ends, fixed, self.speed = kinds.starts, kinds.ends, kinds.fixed, kinds.speed
         centres = np.asarray(mission.positions)
         # One-target floors at radius 0 decide the pool; from here on, indices are the pool's.
-        alone = (cdist(centres, starts) + np.where(fixed, cdist(centres, ends), 0.0))
-        self.targets = np.argsort(-(alone / self.speed).min(axis=1), kind="stable")[:_CANDIDATES]
+        self.targets = kinds.farthest_first(centres)[:_CANDIDATES]
         pool = centres[self.targets]
         self.reach = cdist(pool, starts)  # (pool, kinds)
         self.back = np.where(fixed, cdist(pool, ends), np.nan)  # nan: a free end

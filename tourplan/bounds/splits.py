@@ -34,6 +34,7 @@ from numba import njit
 from scipy.spatial.distance import cdist
 
 from ..mission import Mission
+from .shared import FleetKinds
 
 __all__ = ["Splits"]
 
@@ -115,13 +116,10 @@ class Splits:
 
     def __init__(self, mission: Mission) -> None:
         vehicles = mission.vehicles
-        rows = np.array([(*v.start, *(v.end or v.start), v.end is not None, v.speed)
-                         for v in vehicles])
-        kinds, self.kind_of = np.unique(rows, axis=0, return_inverse=True)
-        self.kind_of = self.kind_of.reshape(-1)
-        self.alike = len(kinds) == 1
-        self.starts, self.ends = kinds[:, :2], kinds[:, 2:4]
-        self.fixed, self.speed = kinds[:, 4] > 0, kinds[:, 5]
+        kinds = FleetKinds.of(mission)
+        self.kind_of, self.alike = kinds.kind_of, len(kinds.speed) == 1
+        self.starts, self.ends, self.fixed, self.speed = (kinds.starts, kinds.ends, kinds.fixed,
+                                                          kinds.speed)
         self.empty = np.where(self.fixed, np.hypot(*(self.starts - self.ends).T), 0.0)
         centres = np.asarray(mission.positions, dtype=float).reshape(-1, 2)
         self.size = _affordable(len(centres), len(vehicles), self.alike)
@@ -129,9 +127,7 @@ class Splits:
         if len(vehicles) == 1 or self.size <= len(vehicles):
             return  # one path (Held-Karp bounds it), or a group per target: the reach block
         self._centres = centres
-        far = (cdist(centres, self.starts) + np.where(self.fixed, cdist(centres, self.ends), 0.0)
-               ) / self.speed
-        ranked = np.argsort(-far.min(axis=1), kind="stable")
+        ranked = kinds.farthest_first(centres)
         chosen = _spread(centres, self.starts, ranked[:max(self.size, _CANDIDATES)], self.size)
         self.targets = self._swapped(chosen, ranked[:_CANDIDATES])
 

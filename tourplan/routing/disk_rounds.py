@@ -31,11 +31,17 @@ _REFINED_LEGS = 3  # legs whose best insertion point is refined (of the cheapest
 
 
 @njit(cache=True)
+def _along(cx: float, cy: float, ax: float, ay: float, bx: float, by: float) -> float:
+    """Where on the segment a -> b (0 at a, 1 at b) the point nearest (cx, cy) lies."""
+    dx, dy = bx - ax, by - ay
+    return min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy) / max(dx * dx + dy * dy, 1e-300)))
+
+
+@njit(cache=True)
 def segment_gap(cx: float, cy: float, ax: float, ay: float, bx: float, by: float) -> float:
     """Distance from (cx, cy) to the segment a -> b."""
-    dx, dy = bx - ax, by - ay
-    t = min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy) / max(dx * dx + dy * dy, 1e-300)))
-    return math.hypot(cx - ax - t * dx, cy - ay - t * dy)
+    t = _along(cx, cy, ax, ay, bx, by)
+    return math.hypot(cx - ax - t * (bx - ax), cy - ay - t * (by - ay))
 
 
 @njit(cache=True)
@@ -51,9 +57,8 @@ def _best_point(ax: float, ay: float, bx: float, by: float, cx: float, cy: float
     b from c, where a golden-section search of `steps` steps looks for it (a and b lie
     outside, and along that arc one distance only grows as the other shrinks). The shortest
     of the points it meets and the circle's point nearest the segment is returned."""
-    dx, dy = bx - ax, by - ay
-    t = min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy) / max(dx * dx + dy * dy, 1e-300)))
-    qx, qy = ax + t * dx, ay + t * dy
+    t = _along(cx, cy, ax, ay, bx, by)
+    qx, qy = ax + t * (bx - ax), ay + t * (by - ay)
     gap = math.hypot(qx - cx, qy - cy)
     if gap <= r * _TOUCH:
         return qx, qy

@@ -108,14 +108,16 @@ def _poorly_visible(seed: int) -> Mission:
     return Mission(targets, vehicles)
 
 
-@pytest.mark.parametrize(("seed", "fraction"), [(3, 0.92), (5, 0.885)])
-def test_corollary_one_regime_is_close_to_the_plan(seed, fraction):
-    """Isolated, poorly visible targets (Corollary 1): the bound reaches 0.92 (0.885) x t_f
-    (0.927 and 0.890 measured; 0.907 and 0.878 before both vehicles' paths were counted)."""
+@pytest.mark.parametrize(("seed", "fraction", "block"), [(3, 0.92, "held-karp"),
+                                                         (5, 0.915, "split")])
+def test_corollary_one_regime_is_close_to_the_plan(seed, fraction, block):
+    """Isolated, poorly visible targets (Corollary 1): the bound reaches 0.92 (0.915) x t_f
+    (0.927 and 0.921 measured; 0.907 and 0.878 before both vehicles' paths were counted,
+    0.890 on seed 5 before the split block took 19 targets)."""
     mission = _poorly_visible(seed)
     bound = lower_bound(mission)
     result = plan(mission, iterations=50)
-    assert bound.block == "held-karp"
+    assert bound.block == block
     assert fraction * result.mission_time <= bound.seconds <= result.mission_time
 
 
@@ -280,22 +282,39 @@ def test_alike_fleets_are_bounded_by_the_brute_force_min_max(seed):
     assert 0.99 * optimum <= bound.seconds <= optimum
 
 
-@pytest.mark.parametrize("seed", range(6))
-def test_the_split_is_the_min_max_over_every_assignment(seed):
-    """`_split` against enumeration: the least over every assignment of N items to the
-    vehicles (a vehicle per item) of the largest floor, for a fleet of kinds (tables differ)
-    and for one kind (tables equal, where only splits holding the first item left are tried)."""
-    from tourplan.bounds.splits import _split
+@pytest.mark.parametrize("seed", range(8))
+def test_the_cover_count_finds_a_cover_exactly_when_enumeration_does(seed):
+    """`_covered` against enumeration: whether one fitting group per vehicle (groups may
+    overlap) covers every item, for random fitting tables of 1-3 kinds and 1-3 copies each."""
+    from tourplan.bounds.splits import _covered
 
     rng = np.random.default_rng(seed)
-    size, vehicles = int(rng.integers(2, 7)), int(rng.integers(1, 4))
-    for tables in (rng.uniform(0.0, 10.0, (vehicles, 2**size)),
-                   np.repeat(rng.uniform(0.0, 10.0, (1, 2**size)), vehicles, axis=0)):
-        brute = min(max(tables[v, sum(1 << j for j in range(size) if labels[j] == v)]
-                        for v in range(vehicles))
-                    for labels in itertools.product(range(vehicles), repeat=size))
-        alike = bool((tables == tables[0]).all())
-        assert _split(tables, alike) == pytest.approx(brute, rel=1e-12)
+    size, kinds = int(rng.integers(1, 5)), int(rng.integers(1, 4))
+    copies = rng.integers(1, 4 if kinds == 1 else 2, kinds)
+    full = (1 << size) - 1
+    for share in (0.2, 0.5, 0.8):
+        fits = rng.random((kinds, 1 << size)) < share
+        fleet = [k for k in range(kinds) for _ in range(copies[k])]
+        choices = [np.flatnonzero(fits[k]) for k in fleet]
+        brute = any(np.bitwise_or.reduce(np.array(groups)) == full
+                    for groups in itertools.product(*choices)) if all(
+                        len(c) for c in choices) else False
+        assert _covered(fits, copies) == brute
+
+
+def test_the_cover_count_is_exact_beyond_64_bits():
+    """With 11 items and 8 vehicles there are 255^11 (about 2^88) covers when every group
+    fits: the count wraps modulo 2^64 and is still found; when no group holding item 0 fits
+    there is none, and both residues are exactly 0."""
+    from tourplan.bounds.splits import _covered
+
+    size = 11
+    fits = np.ones((1, 1 << size), dtype=bool)
+    copies = np.array([8])
+    assert _covered(fits, copies)
+    fits[0, 1::2] = False  # odd groups hold item 0
+    assert not _covered(fits, copies)
+
 
 
 @pytest.mark.parametrize("seed", range(9))

@@ -41,7 +41,9 @@ log = logging.getLogger("tourplan")
 DENSE_MAX = 3000  # targets above which no N x N matrix is formed (neighbour bound only)
 SUBSET_ABOVE = 10_000  # targets above which a subset of this many is bounded
 _RELATIVE = 1e-4  # bisection stops when the bracket is this narrow (relative)
-_SPLIT_RELATIVE = 1e-3  # the same for the split block (each of its steps costs ~30 ms)
+_SPLIT_RELATIVE = 1e-3  # the same for the split block (each of its steps costs ~20 ms)
+_SPLIT_STEP = 1.25  # the split block's steps up from the cheap blocks' bracket
+_CHEAP_FLOORS = 1e6  # Held-Karp steps below which the split's floors follow every refuted T
 _DOUBLINGS = 200
 _SAFETY = 1.0 - 1e-9  # rounding allowance on the reported bound
 _PATIENCE = 10  # Held-Karp steps without improvement before the step is halved
@@ -79,7 +81,7 @@ class _Blocks:
         self.approach = Approach(mission, mission.required * (1.0 - SATISFACTION_TOLERANCE))
         self.graph = PathGraph(mission, dense=len(mission.targets) <= DENSE_MAX)
         self.shared = SharedVehicle(mission)
-        self.splits = Splits(mission)
+        self.splits = Splits(mission, self.shared)
         self.capacity = float(sum(v.speed for v in mission.vehicles))
         self.end = max((math.dist(v.start, v.end) / v.speed for v in mission.vehicles
                         if v.end is not None), default=0.0)
@@ -150,7 +152,7 @@ def lower_bound(mission: Mission, *, stop: Stop | None = None) -> LowerBound:
         if raised > low:
             low, block = raised, "held-karp"
     if blocks.splits.active:
-        raised = _split_bound(blocks, low, high)
+        raised = max(_split_bound(blocks, targets, low, high) for targets in blocks.splits.sets)
         details["split"] = raised
         if raised > low:
             low, block = raised, "split"
@@ -158,22 +160,37 @@ def lower_bound(mission: Mission, *, stop: Stop | None = None) -> LowerBound:
     return LowerBound(low * _SAFETY, block, details)
 
 
-def _split_bound(blocks: _Blocks, low: float, high: float) -> float:
-    """The largest T the split block refutes (low if none), by bisection to _SPLIT_RELATIVE:
-    refuted means the split value at R_j(T) exceeds T (splits.py). Probed first at
-    max(low, high), where every R_j is finite (the cheap blocks let `high` pass); the value
-    there, when it refutes, is a T that it does not (the value falls as T grows)."""
-    def value(seconds: float) -> float:
-        return blocks.splits.seconds(blocks.approach.radii(seconds))
+def _split_bound(blocks: _Blocks, targets: np.ndarray, low: float, high: float) -> float:
+    """The largest T the split block refutes with X = targets (low if none): from
+    max(low, high), where every R_j is finite (the cheap blocks let `high` pass), up by
+    _SPLIT_STEP while refuted, then bisection to _SPLIT_RELATIVE. Its floors are computed at
+    R_j(low) and again whenever low rises (only once the steps are done, where the floors
+    take more than _CHEAP_FLOORS steps): every T tried is at least low, so R_j(T) >= R_j(low)
+    (splits.py), and the nearer R_j(low) is to R_j(T), the tighter."""
+    splits, approach = blocks.splits, blocks.approach
+    cheap = splits.floors_work(targets) <= _CHEAP_FLOORS
+    floors = splits.floors(targets, approach.radii(low))
 
-    probe = max(low, high)
-    if (above := value(probe)) > probe:
-        low, high = probe, above
-    else:
-        high = probe
+    def refuted(seconds: float) -> bool:
+        nonlocal floors
+        radii = approach.radii(seconds)
+        if not splits.refutes(seconds, radii, floors):
+            return False
+        if cheap:
+            floors = splits.floors(targets, radii)
+        return True
+
+    probe, start = max(low, high), low
+    for _ in range(_DOUBLINGS):
+        if not refuted(probe):
+            break
+        low, probe = probe, probe * _SPLIT_STEP
+    high = probe
+    if low > start and not cheap:
+        floors = splits.floors(targets, approach.radii(low))
     while high - low > _SPLIT_RELATIVE * high:
         middle = 0.5 * (low + high)
-        if value(middle) > middle:
+        if refuted(middle):
             low = middle
         else:
             high = middle

@@ -120,6 +120,10 @@ class SharedVehicle:
             chosen.append(int(left[np.argmax(worst)]))
         return chosen
 
+    def chosen(self, size: int, q: int) -> np.ndarray:
+        """`size` of the mission's targets (indices) chosen by the greedy rule for q."""
+        return self.targets[np.array(self._grow([], size, q), dtype=int)]
+
     def refutes(self, seconds: float, radii: np.ndarray) -> bool:
         """Whether for some q every vehicle's every visiting order of every (q + 1)-subset of
         S has a floor above T (radii: R_j(T) of all the mission's targets)."""

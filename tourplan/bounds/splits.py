@@ -13,10 +13,10 @@ the floor of the best visiting order of G,
                  (+ (|c_last e_v| - R_last)+ with a fixed end e_v),
 and |s_v e_v| for an empty group; v flies at most V_v T. So T is refuted when no split of X
 gives every vehicle a group that fits it, floor_v(G_v) <= V_v T; and there is none when no
-choice of one fitting group per vehicle covers X (groups may overlap there; a split is such a
-choice). Larger T
-gives larger R_j, so smaller floors and longer reaches: the requirement weakens as T grows,
-as bisection needs. Any X is valid; X only decides how strong the block is.
+choice of one fitting group per vehicle covers X (groups may overlap there; a split is such
+a choice). Larger T gives larger R_j, so smaller floors and longer reaches: the requirement
+weakens as T grows, as bisection needs. Any X is valid; X only decides how strong the block
+is.
 
 Computed exactly, in two steps.
 - The floors. Held-Karp's dynamic programme gives the floor of every subset of X at base

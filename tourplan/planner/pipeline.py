@@ -84,6 +84,16 @@ ROUTING_ITERATIONS_PER_ITERATION = 10
 # Missions up to this size also route afresh at every rung (`_trajectory`). On 200 dense
 # targets at 10 s the restarts' time was better spent continuing: 46.3 s without, 49.9 with.
 _RESTARTS_UP_TO = 50
+# There, each rung above _SHORT also routes afresh from _SHORT_PER_TEN seeds of their own
+# per ten iterations of the rung (at most _SHORT_MOST), on _SHORT iterations each: a basin
+# that a few cheap routings find is then found by every seed, not by the lucky ones. Suite
+# f, 5 seeds at 10 s side by side with the code before: spread 1.0563 -> 1.0000 on
+# mixed_speeds #8 (t_f 49.45 s on every seed; 3 of 5 ended at 51.9-52.2 s without them),
+# 1.0353 -> 1.0000 on turn_fixed_ends #8; dense40 #2 and #9 within run-to-run variation
+# (medians 24.14 s and 24.70 -> 24.83 s), mixed_speeds #3 and #5 unchanged.
+_SHORT = 10
+_SHORT_PER_TEN = 3
+_SHORT_MOST = 30
 # Above it, from this rung on, a cost factor's lane more than _RACE_MARGIN slower than the
 # fastest plan is no longer continued, and the lanes left get its time. On 200 dense targets
 # at 10 s (3 missions x 3 seeds): mean t_f 45.66 s raced, 46.89 s not; on 30 targets racing
@@ -259,6 +269,7 @@ class _Lane:
     routes: Routes | None = None
     problem: RoutingProblem = field(init=False)
     latest: float = math.inf  # t_f of its plan at the last rung
+    draw: int = 0  # k > 0: the rung's k-th short restart (_SHORT iterations, a seed of its own)
     retired: bool = False  # no longer continued (`_retire_slow_lanes`)
 
     def __post_init__(self) -> None:
@@ -279,13 +290,13 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
     The search is a set of routing lanes (one per cost factor; after the first rung, one per
     free-end vehicle left idle, see `_idle_lanes`), each continued rung by rung: a rung of
     `iteration_ladder` is the iterations every lane has spent by its end. Up to
-    _RESTARTS_UP_TO targets each rung also routes every cost factor afresh on its budget
-    (the routes are a proxy of the verified cost, and a search that converges further on it
-    can end slower: restarts keep finding other routes); above, slow lanes are retired
-    instead (`_retire_slow_lanes`). After each rung every lane's routes are refined,
-    verified and repaired (once per distinct routing, `_Memo`); the fastest plan so far
-    before any polish has targets moved between vehicles (`rebalance`), and from
-    POLISH_FROM_RUNG on it is polished.
+    _RESTARTS_UP_TO targets each rung also routes every cost factor afresh on its budget,
+    and from more seeds on short budgets (the routes are a proxy of the verified cost, and a
+    search that converges further on it can end slower: restarts keep finding other routes);
+    above, slow lanes are retired instead (`_retire_slow_lanes`). After each rung every
+    lane's routes are refined, verified and repaired (once per distinct routing, `_Memo`);
+    the fastest plan so far before any polish has targets moved between vehicles
+    (`rebalance`), and from POLISH_FROM_RUNG on it is polished.
 
     Nothing here reads the clock: an iteration budget's plans are the first ones of any
     larger budget, and a time limit only decides where the same sequence is cut, so more of
@@ -308,6 +319,10 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
         stop = Stop(iterations=rung, deadline=deadline)
         restarts = ([] if rung == 1 or len(mission.targets) > _RESTARTS_UP_TO
                     else [_Lane(mission, shrink, initial, disks.radii) for shrink in shrinks])
+        if restarts and rung > _SHORT:
+            restarts += [_Lane(mission, shrinks[(draw - 1) % len(shrinks)], initial,
+                               disks.radii, draw=draw)
+                         for draw in range(1, 1 + min(_SHORT_PER_TEN * rung // 10, _SHORT_MOST))]
         for number, lane in enumerate(lanes + restarts, 1):
             callbacks.on_phase(f"{_iterations(rung)}: routing and repairing, variant "
                                f"{number}/{len(lanes) + len(restarts)}"
@@ -315,12 +330,15 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
             if not (lane.settled or lane.retired):
                 # A lane's budget is the rung: what it has spent so far, and this segment.
                 segment = rung if lane.routes is None else rung - spent
+                if lane.draw:
+                    segment = _SHORT
                 routing_stop = Stop(iterations=ROUTING_ITERATIONS_PER_ITERATION * segment,
                                     deadline=deadline)
                 # A seed of its own for each rung (tuples of ints hash the same in every
                 # process), so that a continued search does not repeat its last moves.
-                lane.routes = solve_routing(lane.problem, stop=routing_stop,
-                                            seed=hash((params.seed, rung)), start=lane.routes)
+                seed = (params.seed, rung) + ((lane.draw,) if lane.draw else ())
+                lane.routes = solve_routing(lane.problem, stop=routing_stop, seed=hash(seed),
+                                            start=lane.routes)
             try:
                 variant = _routed_plan(mission, lane, stop, params, memo)
             except InfeasibleError as error:

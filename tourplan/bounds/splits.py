@@ -32,7 +32,8 @@ Computed exactly, in two steps.
 Two sets X are tried, chosen once with all radii 0, each as large as _MOST, the count's
 N m <= 94 and _WORK allow: by the shared-vehicle block's greedy rule (targets whose triples
 have long floors; the stronger on a grid with the depot at a corner, rat99), and spread by
-farthest points from the starts (the stronger on most mixed fleets measured).
+farthest points from the starts (the stronger on 2 of 4 mixed_speeds missions, equal on a
+third, and on one of 10 random missions of 30 targets and 2 vehicles).
 """
 
 from __future__ import annotations

@@ -89,8 +89,9 @@ _RESTARTS_UP_TO = 50
 # that a few cheap routings find is then found by every seed, not by the lucky ones. Suite
 # f, 5 seeds at 10 s (the code before on the same cores just before): mixed_speeds #8's
 # spread 1.0563 -> 1.0000 (t_f 49.45 s on every seed; 3 of 5 ended at 51.9-52.2 s without
-# them), turn_fixed_ends #8's 1.0353 -> 1.0000; dense40 #2 and #9 within run-to-run
-# variation (medians 24.14 s and 24.70 -> 24.83 s), mixed_speeds #3 and #5 unchanged.
+# them), turn_fixed_ends #8's 1.0353 -> 1.0000 (1.0114 in a second run); dense40 #2 and #9
+# within run-to-run variation (medians 24.14 s and 24.70 -> 24.83 s), mixed_speeds #3 and #5
+# unchanged (benchmarks/notes.md, suite f: ten missions a family).
 _SHORT = 10
 _SHORT_PER_TEN = 3
 _SHORT_MOST = 30

@@ -33,7 +33,7 @@ Two sets X are tried, chosen once with all radii 0, each as large as _MOST, the 
 N m <= 94 and _WORK allow: by the shared-vehicle block's greedy rule (targets whose triples
 have long floors; the stronger on a grid with the depot at a corner, rat99), and spread by
 farthest points from the starts (the stronger on 2 of 4 mixed_speeds missions, equal on a
-third, and on one of 10 random missions of 30 targets and 2 vehicles).
+third, and on the tests' poorly visible mission of seed 5: 30 targets, 2 alike vehicles).
 """
 
 from __future__ import annotations

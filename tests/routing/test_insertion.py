@@ -7,18 +7,53 @@ import pytest
 from scipy.spatial.distance import cdist
 
 from tourplan.routing import RoutingProblem, route_times
-from tourplan.routing.insertion import insert_cheapest, insertion_routes
+from tourplan.routing.insertion import (
+    insert_cheapest,
+    insertion_routes,
+    shuffled_insertion_routes,
+)
 from tourplan.routing.problem import NodePaths
+from tourplan.routing.search import search_routes
+from tourplan.stop import Stop
+
+
+def _mixed_problem() -> RoutingProblem:
+    """37 visits, three vehicles of different speeds, fixed and free ends."""
+    rng = np.random.default_rng(6)
+    points = rng.uniform(0, 100, (40, 2))
+    return RoutingProblem(cdist(points, points), tuple(range(3, 40)), (0, 1, 2),
+                          (0, None, 2), (1.0, 2.0, 1.5))
 
 
 def test_insertion_routes_serve_every_visit_once():
     """Built from nothing, the routes partition the visits, on fixed and free ends."""
-    rng = np.random.default_rng(6)
-    points = rng.uniform(0, 100, (40, 2))
-    problem = RoutingProblem(cdist(points, points), tuple(range(3, 40)), (0, 1, 2),
-                             (0, None, 2), (1.0, 2.0, 1.5))
-    orders = insertion_routes(problem)
+    orders = insertion_routes(_mixed_problem())
     assert sorted(j for order in orders for j in order) == list(range(3, 40))
+
+
+def test_shuffled_insertion_differs_by_seed_and_repeats_by_seed():
+    """Shuffled first solutions partition the visits, are the same for the same seed, and
+    differ between seeds (what lets short restarts begin apart); negative seeds (Python's
+    hash of a tuple) are accepted."""
+    problem = _mixed_problem()
+    drawn = [shuffled_insertion_routes(problem, seed) for seed in (0, 1, 2, 3, -5)]
+    for orders in drawn:
+        assert sorted(j for order in orders for j in order) == list(range(3, 40))
+    assert shuffled_insertion_routes(problem, 1) == drawn[1]
+    assert len({str(orders) for orders in drawn}) == len(drawn)
+
+
+def test_a_shuffled_search_starts_from_its_own_first_solution():
+    """`search_routes(shuffled=True)` starts from the seed's shuffled insertion, not from
+    OR-Tools (whose first solution is the same for every seed), and then improves it."""
+    problem = _mixed_problem()
+    stop = Stop(iterations=50)
+    routes = search_routes(problem, stop=stop, seed=3, shuffled=True)
+    first = shuffled_insertion_routes(problem, 3)
+    assert routes.stats.start == "shuffled insertion" and routes.stats.ortools is None
+    assert routes.stats.start_makespan == pytest.approx(route_times(problem, first).max())
+    assert routes.stats.makespan <= routes.stats.start_makespan
+    assert sorted(j for order in routes.orders for j in order) == list(range(3, 40))
 
 
 def test_a_visit_goes_where_it_least_raises_the_makespan():

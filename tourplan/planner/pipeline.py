@@ -270,7 +270,9 @@ class _Lane:
     routes: Routes | None = None
     problem: RoutingProblem = field(init=False)
     latest: float = math.inf  # t_f of its plan at the last rung
-    draw: int = 0  # k > 0: the rung's k-th short restart (_SHORT iterations, a seed of its own)
+    # k > 0: the rung's k-th short restart (_SHORT iterations, a seed of its own, and a first
+    # solution drawn from it: `search_routes(shuffled=True)`)
+    draw: int = 0
     retired: bool = False  # no longer continued (`_retire_slow_lanes`)
 
     def __post_init__(self) -> None:
@@ -292,7 +294,8 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
     free-end vehicle left idle, see `_idle_lanes`), each continued rung by rung: a rung of
     `iteration_ladder` is the iterations every lane has spent by its end. Up to
     _RESTARTS_UP_TO targets each rung also routes every cost factor afresh on its budget,
-    and from more seeds on short budgets (the routes are a proxy of the verified cost, and a
+    and from more seeds on short budgets, each from a first solution of its own (the routes
+    are a proxy of the verified cost, and a
     search that converges further on it can end slower: restarts keep finding other routes);
     above, slow lanes are retired instead (`_retire_slow_lanes`). After each rung every
     lane's routes are refined, verified and repaired (once per distinct routing, `_Memo`);
@@ -339,7 +342,7 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
                 # process), so that a continued search does not repeat its last moves.
                 seed = (params.seed, rung) + ((lane.draw,) if lane.draw else ())
                 lane.routes = solve_routing(lane.problem, stop=routing_stop, seed=hash(seed),
-                                            start=lane.routes)
+                                            start=lane.routes, shuffled=lane.draw > 0)
             try:
                 variant = _routed_plan(mission, lane, stop, params, memo)
             except InfeasibleError as error:

@@ -8,7 +8,7 @@ import numpy as np
 
 from .problem import NodePaths, RoutingProblem
 
-__all__ = ["insert_cheapest", "insertion_routes"]
+__all__ = ["insert_cheapest", "insertion_routes", "shuffled_insertion_routes"]
 
 
 def insert_cheapest(paths: NodePaths, orders: list[list[int]], times: np.ndarray,
@@ -39,8 +39,23 @@ def insertion_routes(problem: RoutingProblem) -> list[list[int]]:
     paths = NodePaths(problem)
     visits = np.asarray(problem.visits)
     far = paths.d[np.ix_(np.asarray(problem.starts), visits)].min(axis=0)
-    orders: list[list[int]] = [[] for _ in range(problem.num_vehicles)]
+    return _inserted(paths, visits[np.argsort(-far, kind="stable")])
+
+
+def shuffled_insertion_routes(problem: RoutingProblem, seed: int) -> list[list[int]]:
+    """Routes by cheapest insertion in a random order of the visits (from `seed`): first
+    solutions that differ from seed to seed. OR-Tools' first solution is the same for every
+    seed, and on a mixed fleet (mixed_speeds #5 of suite f) every search from it ended in
+    the same split of the visits, 2.5 % slower than one that 3 of 20 shuffled starts reached
+    in 100 rounds of `improve_min_max`."""
+    order = np.random.default_rng(seed % 2**63).permutation(np.asarray(problem.visits))
+    return _inserted(NodePaths(problem), order)
+
+
+def _inserted(paths: NodePaths, visits: np.ndarray) -> list[list[int]]:
+    """Routes built by inserting `visits` one by one, in that order, where each is cheapest."""
+    orders: list[list[int]] = [[] for _ in range(paths.problem.num_vehicles)]
     times = paths.times(orders)
-    for node in visits[np.argsort(-far, kind="stable")]:
+    for node in visits:
         insert_cheapest(paths, orders, times, int(node))
     return orders

@@ -9,7 +9,7 @@ import time
 from ..stop import Stop
 from .curve import curve_route
 from .exact import EXACT_MAX_VISITS, exact_routes
-from .insertion import insertion_routes
+from .insertion import insertion_routes, shuffled_insertion_routes
 from .or_tools import ORTOOLS_MAX_NODES, ortools_routes
 from .problem import OrToolsStats, Routes, RoutingProblem, RoutingStats, route_times
 from .ruin_recreate import improve_min_max
@@ -30,7 +30,7 @@ SPARSE_ORTOOLS_MAX_NODES = 1000
 
 
 def search_routes(problem: RoutingProblem, *, stop: Stop, seed: int = 0,
-                  improve: bool = True) -> Routes:
+                  improve: bool = True, shuffled: bool = False) -> Routes:
     """Routes minimising the makespan, without decomposition.
 
     Up to EXACT_MAX_VISITS visits the routes are exact (bounded work, no budget needed).
@@ -39,7 +39,9 @@ def search_routes(problem: RoutingProblem, *, stop: Stop, seed: int = 0,
     take the problem or finds nothing (one vehicle on `PointCosts` of more than
     SPARSE_ORTOOLS_MAX_NODES nodes: the Hilbert-curve route, since insertion is O(N^2));
     then `improve_min_max` spends the rest of the seconds and all the iterations (its
-    rounds), unless `improve` is False (OR-Tools then gets the whole budget).
+    rounds), unless `improve` is False (OR-Tools then gets the whole budget). `shuffled`:
+    the first solution is cheapest insertion in an order drawn from `seed` instead
+    (`shuffled_insertion_routes`), so that searches of different seeds begin apart.
     """
     started = time.perf_counter()  # for the statistics only
     if not problem.visits:
@@ -52,7 +54,9 @@ def search_routes(problem: RoutingProblem, *, stop: Stop, seed: int = 0,
         return Routes(orders, times, RoutingStats("exact", float(times.max()),
                                                   time.perf_counter() - started))
     ortools: OrToolsStats | None = None
-    if problem.sparse and problem.num_vehicles == 1 and \
+    if shuffled:
+        orders, start = shuffled_insertion_routes(problem, seed), "shuffled insertion"
+    elif problem.sparse and problem.num_vehicles == 1 and \
             len(problem.distances) > SPARSE_ORTOOLS_MAX_NODES:
         orders, start = [curve_route(problem)], "hilbert curve: too many nodes for OR-Tools"
     elif len(problem.distances) > ORTOOLS_MAX_NODES:

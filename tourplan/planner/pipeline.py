@@ -91,7 +91,18 @@ _RESTARTS_UP_TO = 50
 # spread 1.0563 -> 1.0000 (t_f 49.45 s on every seed; 3 of 5 ended at 51.9-52.2 s without
 # them), turn_fixed_ends #8's 1.0353 -> 1.0000 (1.0114 in a second run); dense40 #2 and #9
 # within run-to-run variation (medians 24.14 s and 24.70 -> 24.83 s), mixed_speeds #3 and #5
-# unchanged (benchmarks/notes.md, suite f: ten missions a family).
+# unchanged (benchmarks/notes.md, suite f: ten missions a family). Each then began from
+# OR-Tools' first solution, the same for every seed. From a shuffled insertion of their own
+# (0c23b15; 10 missions x 5 seeds at 10 s, beside the code before) mixed_speeds #5 went
+# from 52.43 s (3 seeds; 51.28 s the others) to 50.55-51.03 s, #7 and turn_fixed_ends #0
+# and #3 3-4 % faster; largest spreads: mixed_speeds 1.0227 -> 1.0096, turn_fixed_ends
+# 1.0114 -> 1.0088, dense40 1.0285 -> 1.0251. Above _SHORT the cost factors' restarts
+# begin so too: on dense40 #9 (seed 0) their OR-Tools starts (a solution limit of a tenth
+# of the rung's iterations) took 5.1 s at rung 100, past a 10 s limit. Beside 0c23b15,
+# dense40's largest spread 1.0251 -> 1.0135 (#9 1.0251 -> 1.0081), mixed_speeds' and
+# turn_fixed_ends' medians the same.
+# Shuffled from rung 2 on, they lost mixed_speeds #9's 50.78 s, which rung 5 finds from
+# OR-Tools (two seeds ended at 52.7 s).
 _SHORT = 10
 _SHORT_PER_TEN = 3
 _SHORT_MOST = 30
@@ -270,9 +281,10 @@ class _Lane:
     routes: Routes | None = None
     problem: RoutingProblem = field(init=False)
     latest: float = math.inf  # t_f of its plan at the last rung
-    # k > 0: the rung's k-th short restart (_SHORT iterations, a seed of its own, and a first
-    # solution drawn from it: `search_routes(shuffled=True)`)
-    draw: int = 0
+    draw: int = 0  # k > 0: the rung's k-th short restart (_SHORT iterations, a seed of its own)
+    # Its first solution is a cheapest insertion in an order drawn from its seed
+    # (`search_routes(shuffled=True)`), not OR-Tools'.
+    shuffled: bool = False
     retired: bool = False  # no longer continued (`_retire_slow_lanes`)
 
     def __post_init__(self) -> None:
@@ -294,8 +306,8 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
     free-end vehicle left idle, see `_idle_lanes`), each continued rung by rung: a rung of
     `iteration_ladder` is the iterations every lane has spent by its end. Up to
     _RESTARTS_UP_TO targets each rung also routes every cost factor afresh on its budget,
-    and from more seeds on short budgets, each from a first solution of its own (the routes
-    are a proxy of the verified cost, and a
+    and above _SHORT from more seeds on short budgets, each restart there from a first
+    solution drawn from its seed (the routes are a proxy of the verified cost, and a
     search that converges further on it can end slower: restarts keep finding other routes);
     above, slow lanes are retired instead (`_retire_slow_lanes`). After each rung every
     lane's routes are refined, verified and repaired (once per distinct routing, `_Memo`);
@@ -322,10 +334,11 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
     for rung in iteration_ladder(params.iterations):
         stop = Stop(iterations=rung, deadline=deadline)
         restarts = ([] if rung == 1 or len(mission.targets) > _RESTARTS_UP_TO
-                    else [_Lane(mission, shrink, initial, disks.radii) for shrink in shrinks])
+                    else [_Lane(mission, shrink, initial, disks.radii, shuffled=rung > _SHORT)
+                          for shrink in shrinks])
         if restarts and rung > _SHORT:
             restarts += [_Lane(mission, shrinks[(draw - 1) % len(shrinks)], initial,
-                               disks.radii, draw=draw)
+                               disks.radii, draw=draw, shuffled=True)
                          for draw in range(1, 1 + min(_SHORT_PER_TEN * rung // 10, _SHORT_MOST))]
         for number, lane in enumerate(lanes + restarts, 1):
             callbacks.on_phase(f"{_iterations(rung)}: routing and repairing, variant "
@@ -342,7 +355,7 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
                 # process), so that a continued search does not repeat its last moves.
                 seed = (params.seed, rung) + ((lane.draw,) if lane.draw else ())
                 lane.routes = solve_routing(lane.problem, stop=routing_stop, seed=hash(seed),
-                                            start=lane.routes, shuffled=lane.draw > 0)
+                                            start=lane.routes, shuffled=lane.shuffled)
             try:
                 variant = _routed_plan(mission, lane, stop, params, memo)
             except InfeasibleError as error:

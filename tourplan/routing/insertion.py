@@ -45,9 +45,9 @@ def insertion_routes(problem: RoutingProblem) -> list[list[int]]:
 def shuffled_insertion_routes(problem: RoutingProblem, seed: int) -> list[list[int]]:
     """Routes by cheapest insertion in a random order of the visits (from `seed`): first
     solutions that differ from seed to seed. OR-Tools' first solution is the same for every
-    seed, and on a mixed fleet (mixed_speeds #5 of suite f) every search from it ended in
-    the same split of the visits, 2.5 % slower than one that 3 of 20 shuffled starts reached
-    in 100 rounds of `improve_min_max`."""
+    seed: on a mixed fleet (suite f's mixed_speeds #5, cost factor 0.3) `improve_min_max`
+    from it ended at makespans of 54.83-60.00 s on 5 seeds (20,000 rounds), where 2 of 20
+    shuffled starts reached 51.17 s in 100 rounds."""
     order = np.random.default_rng(seed % 2**63).permutation(np.asarray(problem.visits))
     return _inserted(NodePaths(problem), order)
 

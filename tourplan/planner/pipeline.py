@@ -91,18 +91,7 @@ _RESTARTS_UP_TO = 50
 # spread 1.0563 -> 1.0000 (t_f 49.45 s on every seed; 3 of 5 ended at 51.9-52.2 s without
 # them), turn_fixed_ends #8's 1.0353 -> 1.0000 (1.0114 in a second run); dense40 #2 and #9
 # within run-to-run variation (medians 24.14 s and 24.70 -> 24.83 s), mixed_speeds #3 and #5
-# unchanged (benchmarks/notes.md, suite f: ten missions a family). Each then began from
-# OR-Tools' first solution, the same for every seed. From a shuffled insertion of their own
-# (0c23b15; 10 missions x 5 seeds at 10 s, beside the code before) mixed_speeds #5 went
-# from 52.43 s (3 seeds; 51.28 s the others) to 50.55-51.03 s, #7 and turn_fixed_ends #0
-# and #3 3-4 % faster; largest spreads: mixed_speeds 1.0227 -> 1.0096, turn_fixed_ends
-# 1.0114 -> 1.0088, dense40 1.0285 -> 1.0251. Above _SHORT the cost factors' restarts
-# begin so too: on dense40 #9 (seed 0) their OR-Tools starts (a solution limit of a tenth
-# of the rung's iterations) took 5.1 s at rung 100, past a 10 s limit. Beside 0c23b15,
-# dense40's largest spread 1.0251 -> 1.0135 (#9 1.0251 -> 1.0081), mixed_speeds' and
-# turn_fixed_ends' medians the same.
-# Shuffled from rung 2 on, they lost mixed_speeds #9's 50.78 s, which rung 5 finds from
-# OR-Tools (two seeds ended at 52.7 s).
+# unchanged (benchmarks/notes.md, suite f: ten missions a family).
 _SHORT = 10
 _SHORT_PER_TEN = 3
 _SHORT_MOST = 30
@@ -283,7 +272,16 @@ class _Lane:
     latest: float = math.inf  # t_f of its plan at the last rung
     draw: int = 0  # k > 0: the rung's k-th short restart (_SHORT iterations, a seed of its own)
     # Its first solution is a cheapest insertion in an order drawn from its seed
-    # (`search_routes(shuffled=True)`), not OR-Tools'.
+    # (`search_routes(shuffled=True)`), not OR-Tools' (the same for every seed): every short
+    # restart, and above _SHORT the cost factors' restarts. Short restarts so begun (0c23b15;
+    # suite f, 10 missions x 5 seeds at 10 s, beside the code before): mixed_speeds #5 from
+    # 52.43 s (3 seeds; 51.28 s the others) to 50.55-51.03 s, #7 and turn_fixed_ends #0 and
+    # #3 3-4 % faster; largest spreads mixed_speeds 1.0227 -> 1.0096, turn_fixed_ends 1.0114
+    # -> 1.0088, dense40 1.0285 -> 1.0251. The cost factors' restarts too: on dense40 #9
+    # (seed 0) their OR-Tools starts (a solution limit of a tenth of the rung's iterations)
+    # took 5.1 s at rung 100, past a 10 s limit; beside 0c23b15, dense40's largest spread
+    # 1.0251 -> 1.0135, mixed_speeds' and turn_fixed_ends' medians the same. Shuffled from
+    # rung 2 on, they lost mixed_speeds #9's 50.78 s, which rung 5 finds from OR-Tools.
     shuffled: bool = False
     retired: bool = False  # no longer continued (`_retire_slow_lanes`)
 

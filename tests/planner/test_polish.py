@@ -7,8 +7,9 @@ import pytest
 
 from tourplan import Mission, Sensor, Target, Vehicle
 from tourplan.geometry import tour_path
+from tourplan.nlp import ca
 from tourplan.planner import plan
-from tourplan.planner.polish import PolishResult, _layout, _Program, polish
+from tourplan.planner.polish import PolishResult, _layout, _Program, _Watcher, polish
 from tourplan.stop import Stop
 from tourplan.tours import Tour, make_plan
 
@@ -178,3 +179,54 @@ def test_a_plan_polished_again_goes_on_from_its_last_polish(monkeypatch):
     assert second.accepted and second.plan.ok
     assert second.plan.mission_time <= first.plan.mission_time < routed.mission_time
     assert second.t_f_before == routed.mission_time and second.iterations > first.iterations
+
+
+def test_the_watcher_keeps_the_feasible_iterate_of_least_objective():
+    """IPOPT's iterates are not feasible in turn; the polish's callback keeps, of those that
+    meet the floors, the one of least objective, and forgets them when a new solve begins."""
+    x, p = ca.MX.sym("x", 2), ca.MX.sym("p")
+    watcher = _Watcher({"x": x, "f": x[0], "g": x, "p": p}, np.array([0.0, 1.0]))
+
+    def iterate(point, objective):
+        point = np.asarray(point, dtype=float)
+        return watcher.eval([point, objective, point, np.zeros(2), np.zeros(2), np.zeros(1)])
+
+    watcher.begin(None)
+    assert watcher.best is None
+    assert iterate([0.5, 2.0], 0.5) == [0]  # feasible: kept; and no clock, so no stop
+    iterate([0.1, 0.9], 0.1)  # lower objective, but a floor missed
+    np.testing.assert_array_equal(watcher.best, [0.5, 2.0])
+    iterate([0.3, 1.0], 0.3)  # feasible and lower: replaces it
+    iterate([0.4, 1.5], 0.4)  # feasible but higher
+    np.testing.assert_array_equal(watcher.best, [0.3, 1.0])
+    watcher.begin(None)
+    assert watcher.best is None
+
+
+def test_a_solve_that_ends_infeasible_keeps_its_feasible_iterate(monkeypatch):
+    """Where a solve passes a feasible point and ends short of targets, the polish goes on
+    from that point as if the solve had ended there."""
+    from tourplan.planner import polish as module
+
+    mission = dense_mission()
+    routed = plan(mission, iterations=5, seed=0, polish=False)
+    solve = module._Program.solve
+
+    def ending_there(self, x0, correction, overhead, **options):
+        x, _, status, used = solve(self, x0, correction, overhead, **options)
+        return x, None, status, used
+
+    def ending_far(self, x0, correction, overhead, **options):
+        x, _, status, used = solve(self, x0, correction, overhead, **options)
+        astray = x.copy()
+        astray[0] += 50.0  # a turning point five mission lengths away: targets missed
+        return astray, x, status, used
+
+    monkeypatch.setattr(module._Program, "solve", ending_there)
+    there = polish(mission, routed, stop=Stop(iterations=60))
+    monkeypatch.setattr(module._Program, "solve", ending_far)
+    rescued = polish(mission, routed, stop=Stop(iterations=60))
+    assert there.accepted and rescued.accepted and rescued.plan.ok
+    assert (rescued.solves, rescued.iterations) == (there.solves, there.iterations)
+    for a, b in zip(rescued.plan.tours, there.plan.tours, strict=True):
+        np.testing.assert_array_equal(a.points, b.points)

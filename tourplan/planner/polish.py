@@ -20,8 +20,10 @@ fly Dubins curves through their points (`tourplan.geometry.tour_path`); the curv
 enters the next solve as a constant. c_j is 1, except where the plan is tight (there it starts
 at verified / model); when the flown paths collect less than the model says (Dubins curves, the
 shannon quadrature, pruned pairs), c_j becomes verified / model and the program is solved
-again (defect correction). The integrator is the only judge: a result is kept only when it
-verifies and its t_f is below the input's, so a failed or stalled solve never costs a plan.
+again (defect correction). Each solve offers its last iterate and the model-feasible iterate
+of least objective it passed (IPOPT's iterates are not feasible in turn, `_Watcher`). The
+integrator is the only judge: a result is kept only when it verifies and its t_f is below the
+input's, so a failed or stalled solve never costs a plan.
 """
 
 from __future__ import annotations
@@ -177,15 +179,23 @@ def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
         if allowed == 0 or seconds <= 0:
             break
         try:
-            x, status, used = program.solve(start, correction, overhead, max_iter=allowed,
-                                            max_wall_time=seconds if stop.clocked else None,
-                                            stop=stop)
+            x, watched, status, used = program.solve(
+                start, correction, overhead, max_iter=allowed,
+                max_wall_time=seconds if stop.clocked else None, stop=stop)
         except RuntimeError as error:  # IPOPT could not even start: keep what we have
             return best, f"error: {error}", iterations, solves
         stop.checkpoint()  # a solve that a deadline ended is abandoned, not used
         iterations += used
         solves += 1
         candidate = make_plan(mission, program.tours(x, plan.tours))
+        if watched is not None:
+            # IPOPT's iterates are not feasible in turn: a solve can pass a faster feasible
+            # point and end at an infeasible one (dense200 #0: 500 iterations ended short of
+            # a target, where 100 ended 2.3 % faster).
+            earlier = make_plan(mission, program.tours(watched, plan.tours))
+            if earlier.ok and (not candidate.ok
+                               or earlier.mission_time < candidate.mission_time):
+                candidate, x = earlier, watched
         overhead = program.overhead(x, candidate.verification.path_lengths)
         log.debug("polish: solve %d, %s after %d iterations: vehicle times %s s (model %s), "
                   "worst margin %.3g", solves, status, used,
@@ -271,6 +281,29 @@ def _assign(vertices: np.ndarray, targets: np.ndarray) -> list[np.ndarray]:
         choice.append(int(np.argmin(total[t, : choice[-1] + 1])))
     chosen = sorted(set(choice))
     return [vertices[v].copy() for v in chosen]
+
+
+class _Watcher(StopCallback):
+    """The iteration callback of the polish: StopCallback's clock, and the iterate of least
+    objective among those that meet `lbg` (`best`, None until one does), kept since `begin`."""
+
+    def __init__(self, nlp: dict, lbg: np.ndarray) -> None:
+        super().__init__(nlp)
+        self.lbg = lbg
+        self.best: np.ndarray | None = None
+        self._objective = math.inf
+
+    def begin(self, stop: Stop | None) -> None:
+        """Forget the last solve's iterates; watch `stop`'s clock."""
+        self.stop, self.best, self._objective = stop, None, math.inf
+
+    def eval(self, arg: list) -> list[int]:
+        objective = float(arg[1])
+        if objective < self._objective and (
+                np.asarray(arg[2], dtype=float).ravel() >= self.lbg).all():
+            self.best = np.asarray(arg[0], dtype=float).ravel().copy()
+            self._objective = objective
+        return super().eval(arg)
 
 
 class _OutOfTime(Exception):
@@ -370,7 +403,10 @@ class _Program:
         floor = -math.log(1.0 / (1.0 + margin) + 1.0 / _SATURATION)  # i.e. s >= 1 + margin
         self.lbg = np.r_[np.full(n, floor), np.zeros(len(times))]
         self._nlp = {"x": x, "f": objective, "g": g, "p": ca.vertcat(self.correction, extra)}
-        self._stopper = StopCallback(self._nlp)
+        # Model-feasible: information rows within half the margin of their floor (the
+        # verified requirement is s >= 1, the floor's s >= 1 + margin), times met.
+        self._watcher = _Watcher(self._nlp, self.lbg - np.r_[np.full(n, margin / 2),
+                                                             np.zeros(len(times))])
         self._solvers: dict[tuple[int, float | None], ca.Function] = {}
 
     def _point(self, z: ca.MX, point: np.ndarray, slot: int) -> ca.MX:
@@ -424,9 +460,12 @@ class _Program:
 
     def solve(self, x0: np.ndarray, correction: np.ndarray, overhead: np.ndarray, *,
               max_iter: int, max_wall_time: float | None,
-              stop: Stop | None = None) -> tuple[np.ndarray, str, int]:
-        """IPOPT from x0: the last iterate, its return status and its iteration count; the
-        solve also ends at the first iteration after `stop` is out of time (StopCallback).
+              stop: Stop | None = None
+              ) -> tuple[np.ndarray, np.ndarray | None, str, int]:
+        """IPOPT from x0: the last iterate, the model-feasible iterate of least objective
+        when that is another one (else None: see _Watcher), the return status and the
+        iteration count; the solve also ends at the first iteration after `stop` is out of
+        time (StopCallback).
 
         Building a solver costs about as much as a hundred iterations, so solvers are kept,
         with the wall limit rounded down to a power of two to be found again."""
@@ -435,25 +474,29 @@ class _Program:
         key = (int(max_iter), max_wall_time)
         if key not in self._solvers:
             options = dict(_IPOPT, **{"ipopt.max_iter": key[0]},
-                           iteration_callback=self._stopper)
+                           iteration_callback=self._watcher)
             if max_wall_time is not None:
                 options["ipopt.max_wall_time"] = max_wall_time
             self._solvers[key] = ca.nlpsol("polish", "ipopt", self._nlp, options)
         solver = self._solvers[key]
         box = np.r_[np.ones(len(x0) - 1), np.inf]
-        self._stopper.stop = stop
+        self._watcher.begin(stop)
         try:
             solution = solver(x0=x0, p=np.r_[correction, overhead], lbg=self.lbg, ubg=np.inf,
                               lbx=np.maximum(x0 - box,
                                              np.r_[np.full(len(x0) - 1, -np.inf), 0.0]),
                               ubx=x0 + box)
         finally:
-            self._stopper.stop = None
+            self._watcher.stop = None
         stats = solver.stats()
         x = np.asarray(solution["x"], dtype=float).ravel()
         if not np.isfinite(x).all():
             x = x0
-        return x, str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0))
+        watched = self._watcher.best
+        if watched is not None and np.array_equal(watched, x):
+            watched = None
+        return (x, watched, str(stats.get("return_status", "unknown")),
+                int(stats.get("iter_count", 0)))
 
     def overhead(self, x: np.ndarray, flown: np.ndarray) -> np.ndarray:
         """Metres per vehicle that the paths flown (lengths `flown`) have beyond the model's

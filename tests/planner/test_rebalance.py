@@ -9,7 +9,7 @@ import pytest
 from tourplan import Mission, Sensor, Target, Vehicle
 from tourplan.geometry import visibility_disks
 from tourplan.planner import plan
-from tourplan.planner.loiters import initial_state
+from tourplan.planner.loiters import assign_loiters, initial_state
 from tourplan.planner.rebalance import rebalance
 from tourplan.planner.repair import repair
 from tourplan.planner.tours import refine_and_verify
@@ -96,7 +96,8 @@ def _random(seed: int, sensor: Sensor) -> Mission:
 def test_rebalancing_never_loses_a_target_or_time(seed, sensor):
     """From a deliberately poor split (vehicle a routed to every target), every accepted move
     keeps the plan verified and faster; every target stays on exactly one route, and the last
-    target of a's free-end route stays last."""
+    target of a's free-end route stays the last of a free-end route (a's, or c's when their
+    tails are exchanged)."""
     mission = _random(seed, sensor)
     orders = [list(range(12)), [], []]
     state, tours, result = _repaired(mission, orders)
@@ -105,7 +106,7 @@ def test_rebalancing_never_loses_a_target_or_time(seed, sensor):
     assert balanced.result.ok
     assert balanced.result.mission_time <= result.mission_time
     assert sorted(j for order in balanced.orders for j in order) == list(range(12))
-    assert balanced.orders[0][-1] == 11
+    assert 11 in (balanced.orders[0][-1:] + balanced.orders[2][-1:])
     assert (balanced.moves > 0) == (balanced.result.mission_time < result.mission_time)
     # Ended for want of a helpful move, it is what any larger budget gives (the planner's
     # memo reuses it); cut by its budget, a larger one may go further, never back.
@@ -184,3 +185,31 @@ def test_estimated_lengths_are_those_of_the_exchanged_routes():
                     assert ours[i, k] == pytest.approx(path_length(_stops(mission, 0, move[0])))
                     assert others[i, k] == pytest.approx(
                         path_length(_stops(mission, 1, move[1])))
+
+
+def test_a_loitered_target_moves_to_an_idle_vehicle_on_its_own_circle():
+    """Loiters go to the vehicle that flies them fastest, whatever its load: here a, which
+    also serves two targets near its base, while c, idle beside the loitered target, would
+    loiter on its wider turning circle. Moved with its loiter, re-sized for c's circle and
+    gain, the target leaves a far earlier, and c's empty free-end route takes it."""
+    targets = (Target("t0", 10.0, 0.0, k=2.0, info=1.0),
+               Target("t1", 0.0, 10.0, k=2.0, info=1.0),
+               Target("loiter", 100.0, 0.0, k=1.0, info=20.0))
+    fleet = (Vehicle("a", 0.0, 0.0, speed=1.0, bandwidth=1.0, end=(0.0, 0.0)),
+             Vehicle("c", 104.0, 0.0, speed=1.0, bandwidth=1.0, turn_radius=3.0))
+    mission = Mission(targets, fleet, Sensor.SHANNON)
+    orders = [[0, 2, 1], []]
+    pass_radii = _pass(mission)
+    state = initial_state(mission, pass_radii, None)
+    assign_loiters(mission, orders, state, None)
+    assert orders == [[0, 2, 1], []] and state.loiter_sweep[2] > 0  # a flies it fastest
+    assert state.loiter_radius[2] == pytest.approx(0.5)  # on a's circle, k / 2
+    tours, result = refine_and_verify(mission, orders, state)
+    while not result.satisfied.all():
+        repair(mission, state, result, pass_radii)
+        tours, result = refine_and_verify(mission, orders, state)
+    balanced = rebalance(mission, orders, state, tours, result, pass_radii,
+                         Stop(iterations=10))
+    assert balanced.orders == [[0, 1], [2]] and balanced.result.ok
+    assert balanced.state.loiter_radius[2] == 3.0 and balanced.state.loiter_sweep[2] > 0
+    assert balanced.result.mission_time < 0.5 * result.mission_time

@@ -379,7 +379,8 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
             leading = routed
         if len(mission.vehicles) > 1:
             callbacks.on_phase(f"{_iterations(rung)}: moving targets between vehicles")
-            balanced = _rebalanced(mission, leading, min(REBALANCE_TRIALS, rung), stop, memo)
+            balanced = _rebalanced(mission, leading, min(REBALANCE_TRIALS, rung), stop, memo,
+                                   params.loiter_radius)
             if balanced is not None:
                 leading = (balanced[0], leading[1], balanced[1])
                 yield balanced[0]
@@ -493,7 +494,8 @@ def _tours_key(plan: Plan) -> tuple:
 
 
 def _rebalanced(mission: Mission, leading: tuple[Plan, _Lane, DiskState], trials: int,
-                stop: Stop, memo: _Memo) -> tuple[Plan, DiskState] | None:
+                stop: Stop, memo: _Memo, loiter_radius: float | None
+                ) -> tuple[Plan, DiskState] | None:
     """The plan with targets moved between vehicles (`rebalance`, up to `trials` trials)
     and its disks, or None when no move made it faster; an earlier rung's answer for the same
     plan is reused where it is what this budget gives (see `_Memo`)."""
@@ -504,7 +506,7 @@ def _rebalanced(mission: Mission, leading: tuple[Plan, _Lane, DiskState], trials
         orders = [[mission.target_index[t] for t in tour.target_ids] for tour in best.tours]
         memo.rebalanced[key] = (trials, rebalance(
             mission, orders, state, list(best.tours), best.verification, lane.pass_radii, stop,
-            trials, chains=len(mission.targets) <= _CHAINS_UP_TO))
+            trials, chains=len(mission.targets) <= _CHAINS_UP_TO, loiter_radius=loiter_radius))
     balanced = memo.rebalanced[key][1]
     if not balanced.moves or not _within_range(balanced.tours):
         return None

@@ -10,7 +10,9 @@ own targets on to a third vehicle or back (a swap), if the estimate says every v
 ends earlier. Last come exchanges of stretches: the last vehicle and another swap the ends of
 their routes (2-opt*) or their beginnings, where the estimate says both then end earlier;
 that re-assigns a whole stretch of targets, which single moves reach only one target at a
-time, each of them first having to pay off alone. A trial re-refines the tours it touches
+time, each of them first having to pay off alone. A loitered target moves with its loiter,
+re-sized for the taker's circle (loiters go to the vehicle that flies them fastest, which
+may be one that already ends last). A trial re-refines the tours it touches
 and verifies the whole plan (information from every vehicle counts); targets it leaves short
 are repaired as after routing (their disks shrink, a few rounds, each re-refining the tours
 that serve them). A trial is kept only when the plan verifies and its t_f falls, and then
@@ -29,9 +31,9 @@ from ..mission import Mission
 from ..stop import Stop
 from ..tours import Tour
 from ..verification import Verification, verify
-from .loiters import DiskState
+from .loiters import DiskState, loiter_circle, loiter_rate, start_loiter
 from .repair import repair
-from .tours import refined_tour
+from .tours import refined_tour, use_approach_radii
 
 __all__ = ["Rebalanced", "rebalance"]
 
@@ -66,10 +68,11 @@ class Rebalanced:
 
 def rebalance(mission: Mission, orders: list[list[int]], state: DiskState, tours: list[Tour],
               result: Verification, pass_radii: np.ndarray, stop: Stop,
-              trials: int = TRIALS, *, chains: bool = True) -> Rebalanced:
+              trials: int = TRIALS, *, chains: bool = True,
+              loiter_radius: float | None = None) -> Rebalanced:
     """Up to `trials` moves off the vehicle that ends last, single or chained (see the module
-    docstring; `chains`: whether chains are tried); loitered targets stay where they are (their
-    circle belongs to the vehicle).
+    docstring; `chains`: whether chains are tried). A loitered target moves with its loiter,
+    flown on the taker's own circle (`loiter_circle`, with the user's `loiter_radius`).
     `pass_radii`: the disks' radii before any repair, as `repair` takes them."""
     orders = [list(order) for order in orders]
     tours = list(tours)
@@ -77,13 +80,15 @@ def rebalance(mission: Mission, orders: list[list[int]], state: DiskState, tours
     limited = True
     while tried < trials:
         slowest = int(np.argmax(result.path_times))
-        for move in _candidates(mission, orders, state, result, slowest, chains):
+        for move in _candidates(mission, orders, state, result, slowest, chains,
+                                loiter_radius):
             if tried >= trials:
                 break
             stop.checkpoint()
             tried += 1
             trial_orders = [move.get(v, order) for v, order in enumerate(orders)]
-            trial = _trial(mission, trial_orders, state.copy(), list(tours), set(move),
+            trial_state = _taken_over(mission, orders, move, state, loiter_radius)
+            trial = _trial(mission, trial_orders, trial_state, list(tours), set(move),
                            result.mission_time, pass_radii, stop)
             if trial is not None:
                 state, tours, result = trial
@@ -94,6 +99,27 @@ def rebalance(mission: Mission, orders: list[list[int]], state: DiskState, tours
             limited = False  # no candidate helped: the vehicle that ends last keeps its targets
             break
     return Rebalanced(orders, state, tours, result, moves, limited)
+
+
+def _taken_over(mission: Mission, orders: list[list[int]], move: Move, state: DiskState,
+                loiter_radius: float | None) -> DiskState:
+    """The disks and loiters of the plan after `move`: a loitered target that changes
+    vehicle is loitered on its taker's circle, at the taker's gain, for as long as its
+    requirement needs there; a target that becomes the last of a free-end tour gets the
+    head-on approach radius (`use_approach_radii`)."""
+    state = state.copy()
+    for v, order in move.items():
+        vehicle = mission.vehicles[v]
+        for j in set(order).difference(orders[v]):
+            if state.loiter_sweep[j] > 0:
+                state.loiter_radius[j] = loiter_circle(vehicle, mission.targets[j].k,
+                                                       loiter_radius)
+                state.loiter_gain[j] = vehicle.gain
+                state.loiter_sweep[j] = 0.0
+                start_loiter(mission, state, j)
+    use_approach_radii(mission, [move.get(v, order) for v, order in enumerate(orders)], state,
+                       loiter_radius)
+    return state
 
 
 def _trial(mission: Mission, orders: list[list[int]], state: DiskState, tours: list[Tour],
@@ -130,34 +156,40 @@ def _applied(orders: list[list[int]], steps: list[Step]) -> Move:
 
 
 def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
-                result: Verification, slowest: int, chains: bool) -> list[Move]:
+                result: Verification, slowest: int, chains: bool,
+                loiter_radius: float | None = None) -> list[Move]:
     """Moves off `slowest`, estimated over centre distances: its targets by detour, largest
     first, each to the insertion that adds the least time to another vehicle that would still
     end before the current t_f; then, for the targets no vehicle has the time to take, up to
     _CHAINS chains (the taker hands one of its targets on to a third vehicle or to `slowest`)
-    whose estimated ends are all before t_f, the earliest latest end first. The last target
-    of a free-end tour neither leaves nor joins one: its disk is the head-on approach radius
-    (`use_approach_radii`), which another stop would not have."""
+    whose estimated ends are all before t_f, the earliest latest end first. A loitered
+    target's detour and insertion include its loiter, on the circle of the vehicle that
+    flies it. The last target of a free-end tour does not leave it, and a target joins a
+    free-end tour as its last only where that tour has none: a last target's disk is the
+    head-on approach radius (`use_approach_radii`), which the trial then gives it."""
     fleet = mission.vehicles
     times, t_f = result.path_times, result.mission_time
     route = orders[slowest]
-    # Vehicles that can take a target (a free end with no target takes none: its first would
-    # be its last, see above), with the cost of inserting any target anywhere in their routes.
-    takers = [v for v, vehicle in enumerate(fleet) if vehicle.end is not None or orders[v]]
+    takers = list(range(len(fleet)))
     rings = {v: _stops(mission, v, orders[v]) for v in takers}
     detours = {v: _detours(mission, v, orders[v], state) for v in takers}
     handing: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}  # v's targets into q
 
     def inserted(v: int, q: int) -> tuple[np.ndarray, np.ndarray]:
-        """`_insertion` of every target of v into q's route, computed once per call."""
+        """`_insertion` of every target of v into q's route (with q's loiter where it is
+        loitered), computed once per call."""
         if (v, q) not in handing:
-            handing[v, q] = _insertion(mission, q, rings[q], orders[v])
+            added, at = _insertion(mission, q, rings[q], orders[v])
+            loitered = [i for i, j in enumerate(orders[v]) if state.loiter_sweep[j] > 0]
+            for i in loitered:
+                added[i] += _loiter_length(mission, q, orders[v][i], loiter_radius)
+            handing[v, q] = added, at
         return handing[v, q]
 
     singles, chained_moves = [], []
     for i in np.argsort(detours[slowest], kind="stable")[::-1]:
         if not np.isfinite(detours[slowest][i]):
-            continue  # loitered, or a free end's last
+            continue  # a free end's last
         j = route[int(i)]
         left = float(times[slowest]) - detours[slowest][i] / fleet[slowest].speed
         best: tuple[float, int, int] | None = None
@@ -300,28 +332,39 @@ class _Route:
 
 
 def _detours(mission: Mission, v: int, route: list[int], state: DiskState) -> np.ndarray:
-    """Metres saved by taking each target out of the route (between the centres around it);
-    inf where it cannot leave (loitered, or the last target of a free end)."""
+    """Metres saved by taking each target out of the route (between the centres around it,
+    and its loiter's circle); inf where it cannot leave (the last target of a free end)."""
     stops = _stops(mission, v, route)
     centres = stops[1:-1]
     saved = (np.hypot(*(stops[:-2] - centres).T) + np.hypot(*(centres - stops[2:]).T)
-             - np.hypot(*(stops[:-2] - stops[2:]).T))
-    fixed = state.loiter_sweep[route] > 0
+             - np.hypot(*(stops[:-2] - stops[2:]).T)
+             + state.loiter_sweep[route] * state.loiter_radius[route])
     if mission.vehicles[v].end is None and route:
-        fixed[-1] = True
-    return np.where(fixed, np.inf, saved)
+        saved[-1] = np.inf
+    return saved
+
+
+def _loiter_length(mission: Mission, v: int, j: int, loiter_radius: float | None) -> float:
+    """Metres of the loiter that vehicle v would fly over target j (on its own circle)."""
+    vehicle, target = mission.vehicles[v], mission.targets[j]
+    circle = loiter_circle(vehicle, target.k, loiter_radius)
+    return target.info / (vehicle.gain * float(loiter_rate(mission.sensor, target.k, circle)))
 
 
 def _insertion(mission: Mission, v: int, ring: np.ndarray, targets: list[int]
                ) -> tuple[np.ndarray, np.ndarray]:
     """For each target, the least metres it adds to vehicle v's route (stops `ring`) and the
-    position in the route where it does (never after a free end's last target)."""
+    position in the route where it does (never after a free end's last target; into a free
+    end's empty route, the way there)."""
     centres = mission.positions[targets]
     legs = np.hypot(*(ring[1:] - ring[:-1]).T)
-    added = (np.hypot(*(ring[None, :-1] - centres[:, None]).transpose(2, 0, 1))
-             + np.hypot(*(ring[None, 1:] - centres[:, None]).transpose(2, 0, 1)) - legs)
+    into = np.hypot(*(ring[None, :-1] - centres[:, None]).transpose(2, 0, 1))
+    added = into + np.hypot(*(ring[None, 1:] - centres[:, None]).transpose(2, 0, 1)) - legs
     if mission.vehicles[v].end is None:
-        added[:, -1] = np.inf  # after the last target of a free end (see `_candidates`)
+        if len(ring) == 2:  # no target yet: the new one is its first and last
+            added = into
+        else:
+            added[:, -1] = np.inf  # after the last target of a free end (see `_candidates`)
     at = np.argmin(added, axis=1)
     return added[np.arange(len(targets)), at], at
 

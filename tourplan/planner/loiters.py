@@ -27,7 +27,8 @@ from ..mission import Mission, Sensor, Vehicle
 from ..sensing import rate
 
 __all__ = ["DEFAULT_LOITER_FRACTION", "MAX_LOITER_LAPS", "DiskState", "initial_state",
-           "start_loiter", "check_loiter", "loiter_circle", "loiter_rate", "assign_loiters"]
+           "start_loiter", "check_loiter", "loiter_circle", "loiter_rate", "assign_loiters",
+           "size_loiter"]
 
 # Loiter circle radius where the vehicle has no turn radius and the user gave none: this
 # fraction of the target's k. At r = k/2 a circle collects w ln 17 per second, so one lap
@@ -145,11 +146,17 @@ def assign_loiters(mission: Mission, orders: list[list[int]], state: DiskState,
     for vehicle, order in zip(mission.vehicles, orders, strict=True):
         for j in order:
             if state.loiter_sweep[j] > 0:
-                state.loiter_radius[j] = loiter_circle(vehicle, mission.targets[j].k,
-                                                       loiter_radius)
-                state.loiter_gain[j] = vehicle.gain
-                state.loiter_sweep[j] = 0.0
-                start_loiter(mission, state, j)
+                size_loiter(mission, state, j, vehicle, loiter_radius)
+
+
+def size_loiter(mission: Mission, state: DiskState, j: int, vehicle: Vehicle,
+                loiter_radius: float | None) -> None:
+    """Make target j's loiter the one `vehicle` flies: on its circle, at its gain, for as
+    many radians as the requirement needs there."""
+    state.loiter_radius[j] = loiter_circle(vehicle, mission.targets[j].k, loiter_radius)
+    state.loiter_gain[j] = vehicle.gain
+    state.loiter_sweep[j] = 0.0
+    start_loiter(mission, state, j)
 
 
 def _insert_cheapest(order: list[int], j: int, start: np.ndarray, centres: np.ndarray) -> None:

@@ -31,7 +31,7 @@ from ..mission import Mission
 from ..stop import Stop
 from ..tours import Tour
 from ..verification import Verification, verify
-from .loiters import DiskState, loiter_circle, loiter_rate, start_loiter
+from .loiters import DiskState, loiter_circle, loiter_rate, size_loiter
 from .repair import repair
 from .tours import refined_tour, use_approach_radii
 
@@ -109,14 +109,9 @@ def _taken_over(mission: Mission, orders: list[list[int]], move: Move, state: Di
     head-on approach radius (`use_approach_radii`)."""
     state = state.copy()
     for v, order in move.items():
-        vehicle = mission.vehicles[v]
         for j in set(order).difference(orders[v]):
             if state.loiter_sweep[j] > 0:
-                state.loiter_radius[j] = loiter_circle(vehicle, mission.targets[j].k,
-                                                       loiter_radius)
-                state.loiter_gain[j] = vehicle.gain
-                state.loiter_sweep[j] = 0.0
-                start_loiter(mission, state, j)
+                size_loiter(mission, state, j, mission.vehicles[v], loiter_radius)
     use_approach_radii(mission, [move.get(v, order) for v, order in enumerate(orders)], state,
                        loiter_radius)
     return state
@@ -170,7 +165,7 @@ def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
     fleet = mission.vehicles
     times, t_f = result.path_times, result.mission_time
     route = orders[slowest]
-    takers = list(range(len(fleet)))
+    takers = range(len(fleet))
     rings = {v: _stops(mission, v, orders[v]) for v in takers}
     detours = {v: _detours(mission, v, orders[v], state) for v in takers}
     handing: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}  # v's targets into q

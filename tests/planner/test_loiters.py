@@ -92,3 +92,31 @@ def test_the_loiter_rate_is_the_lap_average_through_the_target():
                                                                         rel=1e-6)
     assert float(loiter_rate(Sensor.SHANNON, 1.0, 1e-4)) == pytest.approx(-4 * math.log(1e-4),
                                                                          rel=1e-6)
+
+
+def test_a_loiter_whose_approach_collects_is_shortened_and_still_verified():
+    """A loiter is sized as if its circle alone collected the requirement; flown at the end
+    of a long straight approach it collects more. trim_loiters shortens the sweep while the
+    plan verifies and gets faster, and it never keeps a plan that misses a target."""
+    from tourplan.planner.repair import repair, trim_loiters
+    from tourplan.planner.tours import refine_and_verify
+    from tourplan.stop import Stop
+
+    mission = Mission((Target("far", 200.0, 0.0, k=2.0, info=40.0),
+                       Target("near", 20.0, 5.0, k=2.0, info=1.0)),
+                      (Vehicle("v", 0.0, 0.0, speed=1.0, bandwidth=1.0),), Sensor.SHANNON)
+    radii = pass_radii(mission, mission.vehicles[0].gain)
+    state = initial_state(mission, radii, None)
+    assert state.loiter_sweep[0] > 0 and state.loiter_sweep[1] == 0
+    orders = [[1, 0]]
+    tours, result = refine_and_verify(mission, orders, state)
+    while not result.satisfied.all():
+        repair(mission, state, result, radii)
+        tours, result = refine_and_verify(mission, orders, state)
+    sweep = float(state.loiter_sweep[0])
+    assert result.ratios[0] > 1.001  # the approach collected part of it
+    trimmed_tours, trimmed = trim_loiters(mission, orders, state, tours, result,
+                                          Stop(iterations=100))
+    assert trimmed.ok and trimmed.mission_time < result.mission_time
+    assert 0 < state.loiter_sweep[0] < sweep
+    assert trimmed.ratios[0] < result.ratios[0]

@@ -11,7 +11,8 @@
 4. The integrator checks the whole plan. A target short of its requirement gets its disk
    shrunk (or its loiter lengthened) and the tours are re-refined, until every target is
    satisfied; a plan that cannot be repaired raises InfeasibleError. Then disks of targets
-   with a large surplus are grown while the plan stays verified and gets faster.
+   with a large surplus are grown, and loiters with a surplus shortened, while the plan
+   stays verified and gets faster.
 5. The fastest plan has targets moved off its last vehicle to finish, singly or in chains
    (`rebalance`), each move re-refined, repaired and verified, kept only when the plan gets
    faster; up to 50 targets it is then polished on the information yields (`polish`).
@@ -49,7 +50,7 @@ from .memory import check_memory
 from .params import PlannerParams
 from .polish import PolishResult, polish
 from .rebalance import Rebalanced, rebalance
-from .repair import grow_surplus, repair
+from .repair import grow_surplus, repair, trim_loiters
 from .stats import PlannerStats
 from .tours import order_for_turning, refine_and_verify, tours_from_paths, use_approach_radii
 
@@ -595,4 +596,5 @@ def _carried_through(mission: Mission, state: DiskState, pass_radii: np.ndarray,
         tours, result = refine_and_verify(mission, orders, state)
         repairs += 1
     tours, result, grown = grow_surplus(mission, orders, state, tours, result, stop)
+    tours, result = trim_loiters(mission, orders, state, tours, result, stop)
     return _Variant(shrink, tours, result, state, routes.stats, repairs, grown)

@@ -12,7 +12,7 @@ from ..verification import Verification
 from .loiters import DiskState, check_loiter, loiter_rate, start_loiter
 from .tours import refine_and_verify
 
-__all__ = ["repair", "grow_surplus"]
+__all__ = ["repair", "grow_surplus", "trim_loiters"]
 
 _SHRINK_FLOOR = 1e-3  # a disk shrunk below this fraction of its pass radius becomes a loiter
 
@@ -63,3 +63,36 @@ def grow_surplus(mission: Mission, orders: list[list[int]], state: DiskState, to
         tours, result = trial_tours, trial_result
         accepted += 1
     return tours, result, accepted
+
+
+def trim_loiters(mission: Mission, orders: list[list[int]], state: DiskState, tours: list[Tour],
+                 result: Verification, stop: Stop, rounds: int = 3
+                 ) -> tuple[list[Tour], Verification]:
+    """Shorten the loiters of targets that collect more than needed: a loiter is sized as if
+    its circle alone collected the requirement (`start_loiter`), but the approach and other
+    passes count too. Each round takes a share of the surplus off every such sweep (at the
+    circle's lap-averaged rate), the largest share that verifies; a round is kept only if
+    the plan still verifies and its mission time falls. Each trial is a checkpoint of
+    `stop`'s deadline."""
+    for _ in range(rounds):
+        surplus = np.flatnonzero((result.ratios > 1.001) & (state.loiter_sweep > 0))
+        if not len(surplus):
+            break
+        per_radian = (state.loiter_gain[surplus] * state.loiter_radius[surplus]
+                      * loiter_rate(mission.sensor, mission.visibility[surplus],
+                                    state.loiter_radius[surplus]))
+        spare = (result.collected[surplus] - mission.required[surplus]) / per_radian
+        for share in (0.9, 0.5, 0.25):
+            stop.checkpoint()
+            trial = state.copy()
+            trial.loiter_sweep[surplus] = np.maximum(trial.loiter_sweep[surplus] - share * spare,
+                                                     0.1 * trial.loiter_sweep[surplus])
+            trial_tours, trial_result = refine_and_verify(mission, orders, trial)
+            if trial_result.ok and trial_result.mission_time < result.mission_time * (1 - 1e-9):
+                break
+        else:
+            break
+        state.loiter_sweep[:] = trial.loiter_sweep
+        tours, result = trial_tours, trial_result
+    return tours, result
+

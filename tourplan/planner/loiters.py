@@ -28,7 +28,7 @@ from ..sensing import rate
 
 __all__ = ["DEFAULT_LOITER_FRACTION", "MAX_LOITER_LAPS", "DiskState", "initial_state",
            "start_loiter", "check_loiter", "loiter_circle", "loiter_rate", "assign_loiters",
-           "size_loiter"]
+           "size_loiter", "loiter_seconds", "loiter_per_metre"]
 
 # Loiter circle radius where the vehicle has no turn radius and the user gave none: this
 # fraction of the target's k. At r = k/2 a circle collects w ln 17 per second, so one lap
@@ -96,10 +96,20 @@ def loiter_rate(sensor: Sensor | str, k: np.ndarray | float,
                     np.where(log_u < grid[0], -4.0 * np.log(u), inside))
 
 
-def _loiter_seconds(mission: Mission, vehicle: Vehicle, j: int, radius: float) -> float:
+def loiter_seconds(mission: Mission, vehicle: Vehicle, j: int, radius: float) -> float:
+    """Seconds `vehicle` loiters over target j on a circle of `radius` to collect its
+    requirement there."""
     target = mission.targets[j]
     return target.info / (vehicle.bandwidth * float(loiter_rate(mission.sensor, target.k,
                                                                   radius)))
+
+
+def loiter_per_metre(mission: Mission, state: DiskState, j: int | np.ndarray
+                     ) -> float | np.ndarray:
+    """Information per metre that the loiter of target(s) j collects over a lap, on its
+    circle at its gain."""
+    return state.loiter_gain[j] * loiter_rate(mission.sensor, mission.visibility[j],
+                                              state.loiter_radius[j])
 
 
 def initial_state(mission: Mission, pass_radii: np.ndarray,
@@ -135,7 +145,7 @@ def assign_loiters(mission: Mission, orders: list[list[int]], state: DiskState,
     for v, order in enumerate(orders):
         for j in [j for j in order if state.loiter_sweep[j] > 0]:
             k = mission.targets[j].k
-            seconds = [_loiter_seconds(mission, u, j, loiter_circle(u, k, loiter_radius))
+            seconds = [loiter_seconds(mission, u, j, loiter_circle(u, k, loiter_radius))
                        for u in mission.vehicles]
             best = int(np.argmin(seconds))
             if seconds[best] >= seconds[v] * (1 - 1e-9):
@@ -174,7 +184,7 @@ def start_loiter(mission: Mission, state: DiskState, j: int) -> None:
     starts and ends there."""
     target = mission.targets[j]
     radius = float(state.loiter_radius[j])
-    per_metre = state.loiter_gain[j] * float(loiter_rate(mission.sensor, target.k, radius))
+    per_metre = float(loiter_per_metre(mission, state, j))
     state.radii[j] = 0.0
     state.loiter_sweep[j] = max(state.loiter_sweep[j], target.info / per_metre / radius)
     check_loiter(mission, state, j)

@@ -31,7 +31,7 @@ from ..mission import Mission
 from ..stop import Stop
 from ..tours import Tour
 from ..verification import Verification, verify
-from .loiters import DiskState, loiter_circle, loiter_rate, size_loiter
+from .loiters import DiskState, loiter_circle, loiter_seconds, size_loiter
 from .repair import repair
 from .tours import refined_tour, use_approach_radii
 
@@ -341,9 +341,9 @@ def _detours(mission: Mission, v: int, route: list[int], state: DiskState) -> np
 
 def _loiter_length(mission: Mission, v: int, j: int, loiter_radius: float | None) -> float:
     """Metres of the loiter that vehicle v would fly over target j (on its own circle)."""
-    vehicle, target = mission.vehicles[v], mission.targets[j]
-    circle = loiter_circle(vehicle, target.k, loiter_radius)
-    return target.info / (vehicle.gain * float(loiter_rate(mission.sensor, target.k, circle)))
+    vehicle = mission.vehicles[v]
+    circle = loiter_circle(vehicle, mission.targets[j].k, loiter_radius)
+    return vehicle.speed * loiter_seconds(mission, vehicle, j, circle)
 
 
 def _insertion(mission: Mission, v: int, ring: np.ndarray, targets: list[int]

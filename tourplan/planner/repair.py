@@ -9,7 +9,7 @@ from ..mission import Mission, Sensor
 from ..stop import Stop
 from ..tours import Tour
 from ..verification import Verification
-from .loiters import DiskState, check_loiter, loiter_rate, start_loiter
+from .loiters import DiskState, check_loiter, loiter_per_metre, start_loiter
 from .tours import refine_and_verify
 
 __all__ = ["repair", "grow_surplus", "trim_loiters"]
@@ -28,8 +28,7 @@ def repair(mission: Mission, state: DiskState, result: Verification,
         target = mission.targets[j]
         if state.loiter_sweep[j] > 0:
             missing = target.info - result.collected[j]
-            per_metre = state.loiter_gain[j] * float(loiter_rate(
-                mission.sensor, target.k, state.loiter_radius[j]))
+            per_metre = float(loiter_per_metre(mission, state, j))
             state.loiter_sweep[j] += 1.1 * missing / per_metre / state.loiter_radius[j] + 1e-3
             check_loiter(mission, state, j)
             continue
@@ -57,7 +56,7 @@ def grow_surplus(mission: Mission, orders: list[list[int]], state: DiskState, to
                           state.loiter_gain)
         trial.radii[surplus] *= np.minimum(1.25, (result.ratios[surplus] / 1.05) ** (1 / 3))
         trial_tours, trial_result = refine_and_verify(mission, orders, trial)
-        if not trial_result.ok or trial_result.mission_time >= result.mission_time * (1 - 1e-9):
+        if not _faster(trial_result, result):
             break
         state.radii[:] = trial.radii
         tours, result = trial_tours, trial_result
@@ -78,9 +77,7 @@ def trim_loiters(mission: Mission, orders: list[list[int]], state: DiskState, to
         surplus = np.flatnonzero((result.ratios > 1.001) & (state.loiter_sweep > 0))
         if not len(surplus):
             break
-        per_radian = (state.loiter_gain[surplus] * state.loiter_radius[surplus]
-                      * loiter_rate(mission.sensor, mission.visibility[surplus],
-                                    state.loiter_radius[surplus]))
+        per_radian = state.loiter_radius[surplus] * loiter_per_metre(mission, state, surplus)
         spare = (result.collected[surplus] - mission.required[surplus]) / per_radian
         for share in (0.9, 0.5, 0.25):
             stop.checkpoint()
@@ -88,7 +85,7 @@ def trim_loiters(mission: Mission, orders: list[list[int]], state: DiskState, to
             trial.loiter_sweep[surplus] = np.maximum(trial.loiter_sweep[surplus] - share * spare,
                                                      0.1 * trial.loiter_sweep[surplus])
             trial_tours, trial_result = refine_and_verify(mission, orders, trial)
-            if trial_result.ok and trial_result.mission_time < result.mission_time * (1 - 1e-9):
+            if _faster(trial_result, result):
                 break
         else:
             break
@@ -96,3 +93,7 @@ def trim_loiters(mission: Mission, orders: list[list[int]], state: DiskState, to
         tours, result = trial_tours, trial_result
     return tours, result
 
+
+def _faster(trial: Verification, than: Verification) -> bool:
+    """Whether a trial plan verifies and ends earlier than `than` (beyond rounding)."""
+    return trial.ok and trial.mission_time < than.mission_time * (1 - 1e-9)

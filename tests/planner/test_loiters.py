@@ -120,3 +120,47 @@ def test_a_loiter_whose_approach_collects_is_shortened_and_still_verified():
     assert trimmed.ok and trimmed.mission_time < result.mission_time
     assert 0 < state.loiter_sweep[0] < sweep
     assert trimmed.ratios[0] < result.ratios[0]
+
+
+@pytest.mark.parametrize("u", [0.3, 0.5, 7.5, 40.0])
+def test_the_circle_collects_what_a_direct_quadrature_says_and_the_sweep_inverts_it(u):
+    """loiter_collected against mpmath's integral along the circle through the target, from
+    a sliver to more than a lap; loiter_sweep_for returns the sweep it was given."""
+    import math
+
+    import mpmath
+
+    from tourplan.planner.loiters import loiter_collected, loiter_rate, loiter_sweep_for
+
+    k = 2.0
+    radius = u * k
+
+    def direct(sweep: float) -> float:
+        breaks = sorted({b for b in (0.1 / u, 1 / u, 10 / u, math.pi, 2 * math.pi,
+                                     2 * math.pi - 1 / u) if 0 < b < sweep})
+        integral = mpmath.quad(
+            lambda t: mpmath.log1p((2 * u * mpmath.sin(t / 2)) ** -4), [0, *breaks, sweep])
+        return float(radius * integral)
+
+    for sweep in (0.01, 0.3, 1.0, math.pi, 4.0, 2 * math.pi - 0.05, 9.0):
+        collected = loiter_collected(Sensor.SHANNON, k, radius, sweep)
+        assert collected == pytest.approx(direct(sweep), rel=1e-4)
+        assert loiter_sweep_for(Sensor.SHANNON, k, radius, collected) == pytest.approx(
+            sweep, rel=1e-6)
+    lap = float(loiter_rate(Sensor.SHANNON, k, radius)) * 2 * math.pi * radius
+    assert loiter_collected(Sensor.SHANNON, k, radius, 2 * math.pi) == pytest.approx(
+        lap, rel=3e-4)
+
+
+def test_a_wide_circle_keeps_only_the_radians_its_pass_needs():
+    """A slow vehicle with a 15 m turn radius ends on a target that one pass straight through
+    satisfies but the approach alone does not (loiters_mixed #2's slow vehicle): the loiter
+    keeps the first radians past the target, which collect the most, not the lap that the
+    circle's average rate asks for."""
+    target = Target("t", 20.0, 130.0, k=2.0, info=0.9 * float(pass_through_capacity(2.0)) / 5)
+    mission = Mission((target,), (Vehicle("slow", 0.0, 0.0, 5.0, 1.0, turn_radius=15.0),),
+                      Sensor.SHANNON)
+    result = plan(mission, iterations=20)
+    assert result.ok
+    straight = float(np.hypot(20.0, 130.0)) / 5.0
+    assert result.mission_time < 1.1 * straight  # a lap of the 15 m circle would add 19 s

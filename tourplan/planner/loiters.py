@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from scipy.integrate import cumulative_trapezoid
 
 from ..errors import InfeasibleError
 from ..geometry.polyline import segment_lengths
@@ -28,7 +29,8 @@ from ..sensing import rate
 
 __all__ = ["DEFAULT_LOITER_FRACTION", "MAX_LOITER_LAPS", "DiskState", "initial_state",
            "start_loiter", "check_loiter", "loiter_circle", "loiter_rate", "assign_loiters",
-           "size_loiter", "loiter_seconds", "loiter_per_metre"]
+           "size_loiter", "loiter_seconds", "loiter_collected",
+           "loiter_sweep_for", "circle_collects", "sweep_collecting"]
 
 # Loiter circle radius where the vehicle has no turn radius and the user gave none: this
 # fraction of the target's k. At r = k/2 a circle collects w ln 17 per second, so one lap
@@ -65,19 +67,27 @@ def loiter_circle(vehicle: Vehicle, k: float, loiter_radius: float | None) -> fl
 # the asymptotes, within 1e-6 of it there: sqrt(2) / u for wide circles (one pass per lap,
 # 2 pi sqrt(2) k nats, over 2 pi r metres), -4 ln u for tight ones (always within r << k).
 _TABLE_DECADES = (-3.0, 3.0)
+# Half a lap of the circle through a target, at angles t = pi e^s from it for s in this range
+# (below e^-40 lies less than 1e-15 of a lap): the nodes of every integral along the circle.
+# In s (t dt = ds) the integrand is smooth, and the peak of width ~1/u at the target is
+# spread over many nodes.
+_HALF_LAP_S = np.linspace(-40.0, 0.0, 3001)
+
+
+def _along_half_lap(u: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    """The angles t of the nodes, and t ln(1 + (2 u sin(t/2))^-4) there (the shannon rate
+    at range 2 u k sin(t/2), times t: the integrand in s), one row per u."""
+    angle = math.pi * np.exp(_HALF_LAP_S)
+    ranges = 2.0 * np.asarray(u, dtype=float)[..., None] * np.sin(angle / 2.0)
+    return angle, angle * np.log1p(ranges ** -4.0)
 
 
 @lru_cache(maxsize=1)
 def _through_table() -> tuple[np.ndarray, np.ndarray]:
-    """log10 u and log10 of the lap-averaged rate: (1/pi) of the half lap's integral of
-    ln(1 + (2 u sin(t/2))^-4) dt, taken in s = ln t (t dt = ds: smooth in s, and the peak
-    of width ~1/u at the target spread over many nodes), by the trapezoid rule."""
+    """log10 u and log10 of the lap-averaged rate: (1/pi) of the half lap's integral."""
     log_u = np.linspace(*_TABLE_DECADES, 241)
-    s = np.linspace(math.log(math.pi) - 40.0, math.log(math.pi), 3001)
-    angle = np.exp(s)
-    ranges = 2.0 * 10.0 ** log_u[:, None] * np.sin(angle / 2.0)[None, :]
-    integrand = angle * np.log1p(ranges ** -4.0)
-    return log_u, np.log10(np.trapezoid(integrand, s, axis=1) / math.pi)
+    _, integrand = _along_half_lap(10.0 ** log_u)
+    return log_u, np.log10(np.trapezoid(integrand, _HALF_LAP_S, axis=1) / math.pi)
 
 
 def loiter_rate(sensor: Sensor | str, k: np.ndarray | float,
@@ -96,20 +106,48 @@ def loiter_rate(sensor: Sensor | str, k: np.ndarray | float,
                     np.where(log_u < grid[0], -4.0 * np.log(u), inside))
 
 
+@lru_cache(maxsize=1024)
+def _half_lap(u: float) -> tuple[np.ndarray, np.ndarray]:
+    """Angles from the target over half a lap of a circle of radius u k through it, and
+    the shannon information (per unit gain, per metre of radius) collected from the target
+    up to each: a vehicle leaving the target collects the most in its first radians."""
+    angle, integrand = _along_half_lap(u)
+    return angle, cumulative_trapezoid(integrand, _HALF_LAP_S, initial=0.0)
+
+
+def loiter_collected(sensor: Sensor | str, k: float, radius: float, sweep: float) -> float:
+    """Information (per unit gain) that `sweep` radians of the circle of `radius` through a
+    target collect from it, from the target on (laps, then the part of one). Under low-snr the
+    lap-averaged rate (see loiter_rate), linear in the sweep."""
+    if Sensor(sensor) is Sensor.LOW_SNR:
+        return float(loiter_rate(sensor, k, radius)) * radius * sweep
+    angle, collected = _half_lap(radius / k)
+    lap = 2.0 * collected[-1]
+    laps, rest = divmod(sweep, 2.0 * math.pi)
+    part = (np.interp(rest, angle, collected) if rest <= math.pi else
+            lap - np.interp(2.0 * math.pi - rest, angle, collected))
+    return radius * (laps * lap + float(part))
+
+
+def loiter_sweep_for(sensor: Sensor | str, k: float, radius: float, info: float) -> float:
+    """Radians of the circle of `radius` through a target, from the target on, that collect
+    `info` (per unit gain) from it: the inverse of loiter_collected."""
+    if Sensor(sensor) is Sensor.LOW_SNR:
+        return info / (float(loiter_rate(sensor, k, radius)) * radius)
+    angle, collected = _half_lap(radius / k)
+    half, lap = collected[-1], 2.0 * collected[-1]
+    laps, rest = divmod(max(info, 0.0) / radius, lap)
+    part = (np.interp(rest, collected, angle) if rest <= half else
+            2.0 * math.pi - np.interp(lap - rest, collected, angle))
+    return 2.0 * math.pi * laps + float(part)
+
+
 def loiter_seconds(mission: Mission, vehicle: Vehicle, j: int, radius: float) -> float:
     """Seconds `vehicle` loiters over target j on a circle of `radius` to collect its
     requirement there."""
     target = mission.targets[j]
-    return target.info / (vehicle.bandwidth * float(loiter_rate(mission.sensor, target.k,
-                                                                  radius)))
-
-
-def loiter_per_metre(mission: Mission, state: DiskState, j: int | np.ndarray
-                     ) -> float | np.ndarray:
-    """Information per metre that the loiter of target(s) j collects over a lap, on its
-    circle at its gain."""
-    return state.loiter_gain[j] * loiter_rate(mission.sensor, mission.visibility[j],
-                                              state.loiter_radius[j])
+    sweep = loiter_sweep_for(mission.sensor, target.k, radius, target.info / vehicle.gain)
+    return sweep * radius / vehicle.speed
 
 
 def initial_state(mission: Mission, pass_radii: np.ndarray,
@@ -182,12 +220,22 @@ def start_loiter(mission: Mission, state: DiskState, j: int) -> None:
     """Turn target j into a loiter: enough angle to collect its requirement on its circle
     at its loiter's gain. The tour goes to the target itself (disk radius 0): the circle
     starts and ends there."""
-    target = mission.targets[j]
-    radius = float(state.loiter_radius[j])
-    per_metre = float(loiter_per_metre(mission, state, j))
     state.radii[j] = 0.0
-    state.loiter_sweep[j] = max(state.loiter_sweep[j], target.info / per_metre / radius)
+    state.loiter_sweep[j] = max(state.loiter_sweep[j],
+                                sweep_collecting(mission, state, j, mission.targets[j].info))
     check_loiter(mission, state, j)
+
+
+def circle_collects(mission: Mission, state: DiskState, j: int, sweep: float) -> float:
+    """What `sweep` radians of target j's loiter circle collect from it, at its gain."""
+    return state.loiter_gain[j] * loiter_collected(
+        mission.sensor, mission.targets[j].k, float(state.loiter_radius[j]), sweep)
+
+
+def sweep_collecting(mission: Mission, state: DiskState, j: int, info: float) -> float:
+    """The sweep of target j's loiter circle (from the target on) that collects `info`."""
+    return loiter_sweep_for(mission.sensor, mission.targets[j].k,
+                            float(state.loiter_radius[j]), info / state.loiter_gain[j])
 
 
 def check_loiter(mission: Mission, state: DiskState, j: int) -> None:

@@ -32,7 +32,7 @@ from ..stop import Stop
 from ..tours import Tour
 from ..verification import Verification, verify
 from .loiters import DiskState, loiter_circle, loiter_seconds, size_loiter
-from .repair import repair
+from .repair import repair, trim_loiters
 from .tours import refined_tour, use_approach_radii
 
 __all__ = ["Rebalanced", "rebalance"]
@@ -121,13 +121,17 @@ def _trial(mission: Mission, orders: list[list[int]], state: DiskState, tours: l
            touched: set[int], beat: float, pass_radii: np.ndarray, stop: Stop
            ) -> tuple[DiskState, list[Tour], Verification] | None:
     """The plan of `orders` (the `touched` routes re-refined, and repaired up to _REPAIRS
-    rounds), or None unless it verifies with a t_f below `beat`. Repairs only shrink disks
+    rounds; once it verifies, its loiters trimmed: a loiter that changed vehicle is sized as
+    if its new circle alone collected the requirement), or None unless it verifies with a
+    t_f below `beat`. Repairs only shrink disks
     and lengthen loiters, which cannot shorten a refined tour (its turning points get less
     room), so a trial already slower than `beat` is given up at once."""
     for round_ in range(_REPAIRS + 1):
         for v in sorted(touched):
             tours[v] = refined_tour(mission, mission.vehicles[v], orders[v], state)
         result = verify(mission, {t.vehicle_id: t.points for t in tours})
+        if result.ok:
+            tours, result = trim_loiters(mission, orders, state, tours, result, stop)
         if result.mission_time >= beat * (1 - 1e-9):
             return None
         if result.ok:

@@ -3,7 +3,8 @@
 This is the only module that imports CasADi. The optimal-control baseline and the planner's
 polish both build their nonlinear programs from these yields, so that the two optimise the
 same regularised model: the rate's r -> 0 singularity is smoothed by evaluating it at
-sqrt(r^2 + eps^2) (eps2 holds eps^2 per target).
+sqrt(r^2 + eps^2) (eps2 holds eps^2 per target). The polish's sums over leg-target pairs are
+evaluated by compiled code with the same formulas (`tourplan.pair_yields`), called back.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from scipy import sparse
 
 from .geometry import pass_radii
 from .mission import Mission, Sensor
+from .pair_yields import GRADED_NODES, GRADED_WEIGHTS, pair_yields
 from .stop import Stop
 
 __all__ = ["ca", "REGULARISATION", "regularisation", "sinc", "rate", "straight_information",
@@ -22,12 +24,6 @@ __all__ = ["ca", "REGULARISATION", "regularisation", "sinc", "rate", "straight_i
 # eps_j / min(k_j, pass radius_j): the smoothing of the rate's r -> 0 singularity. A pass at
 # the pass radius then collects 1.5 eps^2/d^2 = 1.5e-4 less than the exact model says.
 REGULARISATION = 1e-2
-
-# Gauss-Legendre points per side of the closest point for the shannon rate along a straight
-# leg (graded towards it; 8 a side are within 1e-3 of the exact integral).
-GRADED_POINTS = 8
-_GRADED_X, _GRADED_W = np.polynomial.legendre.leggauss(GRADED_POINTS)
-_GRADED_POINTS, _GRADED_WEIGHTS = 0.5 * (_GRADED_X + 1.0), 0.5 * _GRADED_W
 
 
 def regularisation(mission: Mission) -> np.ndarray:
@@ -86,7 +82,7 @@ def straight_information(sensor: Sensor, x0: ca.SX, y0: ca.SX, dx: ca.SX, dy: ca
     total = 0
     for end, sign in ((phi1, 1.0), (phi0, -1.0)):
         span = end - closest
-        for t, w in zip(_GRADED_POINTS, _GRADED_WEIGHTS, strict=True):
+        for t, w in zip(GRADED_NODES, GRADED_WEIGHTS, strict=True):
             tangent = ca.tan(closest + span * t * t)
             r2 = dd + c * c * tangent * tangent
             total = total + sign * w * 2 * t * span * c * (1 + tangent * tangent) * ca.log1p(
@@ -103,7 +99,7 @@ def summed_yields(sensor: Sensor, ends: tuple[np.ndarray, sparse.csr_matrix],
                   targets: np.ndarray, weights: sparse.csr_matrix,
                   smoothing: float) -> ca.Function:
     """z -> the information about each target summed over leg-target pairs, with its
-    Jacobian assembled from the pairs' gradients (a CasADi Function).
+    Jacobian (a CasADi Function, evaluated by the compiled `tourplan.pair_yields`).
 
     Pair p is a straight leg whose ends (x0, y0, x1, y1) are the affine map ends[0][4p:4p+4]
     + ends[1][4p:4p+4] @ z of the variables, and one target (row p of `targets`: x, y, k,
@@ -113,51 +109,105 @@ def summed_yields(sensor: Sensor, ends: tuple[np.ndarray, sparse.csr_matrix],
     Why not CasADi's own derivatives: on a dense mission every target sees most legs, so the
     Jacobian is dense and AD needs a sweep per target through every pair (one expression of
     200 targets x 200 legs took minutes to build). Here the chain rule is written out: each
-    pair's gradient in its 4 ends (one small function mapped over the pairs) scaled into the
-    sparse ends map, then summed by `weights`."""
-    pairs = len(targets)
-    e, t = ca.SX.sym("e", 4), ca.SX.sym("t", 4)
-    dx, dy = e[2] - e[0], e[3] - e[1]
-    leg = ca.sqrt(dx * dx + dy * dy + smoothing**2)
-    value = straight_information(sensor, e[0], e[1], dx, dy, leg, t[:2].T, t[2], t[3])
-    pair = ca.Function("pair_yield", [e, t], [value]).map(pairs)
-    gradient = ca.Function("pair_gradient", [e, t], [ca.gradient(value, e)]).map(pairs)
-    offset, matrix = ends
-    nz = matrix.shape[1]
-    ends_map = _sparse_dm(matrix)
+    pair's gradient in its 4 ends scaled into the sparse ends map, then summed by `weights`:
+    the Jacobian's nonzeros are a constant sparse matrix times the pairs' gradients.
 
-    def ends_at(variables: ca.MX) -> ca.MX:
-        """The pairs' leg ends (4 x pairs) at these variables."""
-        return ca.reshape(ca.DM(offset) + ca.mtimes(ends_map, variables), 4, pairs)
-
-    z = ca.MX.sym("z", nz)
-    table = ca.DM(targets.T)
-    summed = ca.mtimes(_sparse_dm(weights), pair(ends_at(z), table).T)
-    # d yields_j / dz_c = sum over the pairs p of j and their ends e that move with z_c of
-    # weight_jp * M_(4p+e, c) * gradient_pe: the Jacobian's nonzeros are a constant sparse
-    # matrix times the pairs' gradients.
-    moving = sparse.coo_matrix(matrix)
-    pair_of = moving.row // 4
-    summing = sparse.csc_matrix(weights)  # one nonzero a column: the pair's target, gain
-    target_of = summing.indices[summing.indptr[pair_of]]
-    n = weights.shape[0]
-    keys, place = np.unique(moving.col * n + target_of, return_inverse=True)
-    assembly = sparse.csr_matrix((summing.data[summing.indptr[pair_of]] * moving.data,
-                                  (place, moving.row)), shape=(len(keys), 4 * pairs))
-    pattern = ca.Sparsity.triplet(n, nz, (keys % n).tolist(), (keys // n).tolist())
-    jz, jout = ca.MX.sym("z", nz), ca.MX.sym("out", summed.shape[0])
-    slopes = ca.vec(gradient(ends_at(jz), table))
-    jacobian = ca.MX(pattern, ca.mtimes(_sparse_dm(assembly), slopes))
-    custom = ca.Function("jac_yields", [jz, jout], [jacobian])
-    return ca.Function("yields", [z], [summed], {"custom_jacobian": custom, "jac_penalty": 0})
+    The Function is a Python callback: CasADi's expressions built from it do not keep it
+    alive, so the caller holds it for as long as they are evaluated."""
+    return _SummedYields(sensor, ends, targets, weights, smoothing)
 
 
-def _sparse_dm(matrix: sparse.spmatrix) -> ca.DM:
-    """A scipy sparse matrix as a CasADi sparse DM (same pattern)."""
-    csc = sparse.csc_matrix(matrix)
-    csc.sort_indices()
-    pattern = ca.Sparsity(csc.shape[0], csc.shape[1], csc.indptr.tolist(), csc.indices.tolist())
-    return ca.DM(pattern, csc.data.tolist())
+class _SummedYields(ca.Callback):
+    """summed_yields' Function: the pairs' yields and gradients from one compiled call per
+    point (kept for the Jacobian at the same point, which IPOPT asks for next)."""
+
+    def __init__(self, sensor: Sensor, ends: tuple[np.ndarray, sparse.csr_matrix],
+                 targets: np.ndarray, weights: sparse.csr_matrix, smoothing: float) -> None:
+        ca.Callback.__init__(self)
+        self.sensor, self.smoothing = sensor, smoothing
+        self.offset, self.ends_map = ends[0], sparse.csr_matrix(ends[1])
+        self.table = np.ascontiguousarray(np.asarray(targets, dtype=float).T)
+        self.weights = sparse.csr_matrix(weights)
+        self.nz, self.n = self.ends_map.shape[1], self.weights.shape[0]
+        # d yields_j / dz_c = sum over the pairs p of j and their ends e that move with z_c
+        # of weight_jp * M_(4p+e, c) * gradient_pe.
+        moving = sparse.coo_matrix(self.ends_map)
+        pair_of = moving.row // 4
+        summing = sparse.csc_matrix(self.weights)  # one nonzero a column: its target, gain
+        target_of = summing.indices[summing.indptr[pair_of]]
+        keys, place = np.unique(moving.col * self.n + target_of, return_inverse=True)
+        self.assembly = sparse.csr_matrix(
+            (summing.data[summing.indptr[pair_of]] * moving.data, (place, moving.row)),
+            shape=(len(keys), moving.shape[0]))
+        self.pattern = ca.Sparsity.triplet(self.n, self.nz, (keys % self.n).tolist(),
+                                           (keys // self.n).tolist())
+        self._at: np.ndarray | None = None
+        self._pairs: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros((4, 0)))
+        self.construct("yields", {})
+
+    def pairs_at(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The pairs' yields and their gradients in their ends (4 x pairs) at z."""
+        if self._at is None or not np.array_equal(z, self._at):
+            ends = (self.offset + self.ends_map @ z).reshape(-1, 4).T
+            self._pairs = pair_yields(self.sensor, ends, self.table, self.smoothing)
+            self._at = z.copy()
+        return self._pairs
+
+    def get_n_in(self) -> int:
+        return 1
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.nz, 1)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.n, 1)
+
+    def has_eval_buffer(self) -> bool:
+        return True  # arguments and results as buffers: no copies through SWIG
+
+    def eval_buffer(self, arg: list, res: list) -> int:
+        values, _ = self.pairs_at(np.frombuffer(arg[0], dtype=float))
+        np.frombuffer(res[0], dtype=float)[:] = self.weights @ values
+        return 0
+
+    def has_jacobian(self) -> bool:
+        return True
+
+    def get_jacobian(self, name: str, inames: list, onames: list, opts: dict) -> ca.Function:
+        self._jacobian = _YieldsJacobian(name, self, opts)  # kept alive with its owner
+        return self._jacobian
+
+
+class _YieldsJacobian(ca.Callback):
+    """The Jacobian of a _SummedYields (inputs: z and the nominal yields, unused)."""
+
+    def __init__(self, name: str, owner: _SummedYields, opts: dict) -> None:
+        ca.Callback.__init__(self)
+        self.owner = owner
+        self.construct(name, opts)
+
+    def get_n_in(self) -> int:
+        return 2
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.owner.nz if i == 0 else self.owner.n, 1)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return self.owner.pattern
+
+    def has_eval_buffer(self) -> bool:
+        return True
+
+    def eval_buffer(self, arg: list, res: list) -> int:
+        _, gradients = self.owner.pairs_at(np.frombuffer(arg[0], dtype=float))
+        np.frombuffer(res[0], dtype=float)[:] = self.owner.assembly @ gradients.ravel(order="F")
+        return 0
 
 
 def arc_information(sensor: Sensor, x0: ca.SX, y0: ca.SX, heading: ca.SX, turn: ca.SX,

@@ -38,6 +38,7 @@ from ..bounds import LowerBound, lower_bound
 from ..errors import InfeasibleError
 from ..geometry import Disks, visibility_disks
 from ..mission import MAX_COORDINATE, Mission, Sensor, Target, Vehicle
+from ..pair_yields import pair_yields
 from ..routing import Routes, RoutingProblem, solve_routing
 from ..sensing import segment_integrals
 from ..stop import Deadline, OutOfTime, Stop
@@ -67,11 +68,11 @@ _SINGLE_VARIANT_ABOVE = 400
 # depends on the mission (5-7 % apart in t_f on the shipped examples), so small missions try
 # several and keep the fastest verified plan.
 _COST_SHRINKS = (1.0, 0.6, 0.3, 0.0)
-# The polish (an NLP over every turning point) is for missions up to this size. With the
-# Jacobian written out (`tourplan.nlp.summed_yields`) its program and solver take 2.2 s to
-# build at 200 dense targets (before: minutes), but an IPOPT iteration takes about 0.1 s
-# there (38,000 leg-target pairs) and 500 of them about a minute: t_f x 0.939 on two rung-10
-# plans, but not within a 10 s limit, whose routing reaches rung 1,000 on those missions.
+# The polish (an NLP over every turning point) is for missions up to this size. At 200 dense
+# targets (38,000 leg-target pairs) an IPOPT iteration takes about 50 ms even with the pairs
+# compiled (`tourplan.pair_yields`; 0.1 s before, most of the rest is IPOPT's own linear
+# algebra), 100 of them about 5 s: t_f x 0.977 on a rung-1,000 plan, but the time is what a
+# 10 s limit's routing spends on the rungs after 1,000, which gain more on some seeds.
 POLISH_MAX_TARGETS = 50
 POLISH_ITERATIONS_PER_ITERATION = 10
 # The polish begins at this rung: 10 or 50 IPOPT iterations gave no gain on a dense
@@ -152,9 +153,9 @@ def plan(mission: Mission, params: PlannerParams | None = None, *,
 def load_kernels() -> None:
     """Compile (first run after installing: about 20 s) or load from numba's cache every kernel
     a plan uses, by planning a small mission once per process, so that no search's clock is
-    spent on it: the first run plans as well as the second. The polish is left out (it is
-    CasADi, with nothing compiled ahead, and building its program there cost a second), all
-    but the segment integrals with which it picks the legs near each target."""
+    spent on it: the first run plans as well as the second. The polish is left out (building
+    its CasADi program there cost a second), all but its compiled parts: the segment integrals
+    with which it picks the legs near each target, and the pairs' yields (`pair_yields`)."""
     ring = 2 * math.pi * np.arange(14) / 14
     targets = tuple(Target(f"t{i}", 100 * math.cos(a), 100 * math.sin(a), k=1.0, info=1.0)
                     for i, a in enumerate(ring))
@@ -167,6 +168,8 @@ def load_kernels() -> None:
             load_far_field_kernels(mission, warm.paths)
         segment_integrals(sensor, np.zeros((1, 2)), np.ones((1, 2)), ring_mission.positions,
                           ring_mission.visibility)
+        pair_yields(sensor, np.array([[0.0], [0.0], [1.0], [0.0]]),
+                    np.array([[0.5], [0.5], [1.0], [1e-4]]), 1e-6)
 
 
 def _plan(mission: Mission, params: PlannerParams, callbacks: PlanCallbacks,

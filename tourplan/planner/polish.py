@@ -81,11 +81,7 @@ _IPOPT = {"ipopt.hessian_approximation": "limited-memory", "ipopt.print_level": 
           "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-6,
           "ipopt.constr_viol_tol": 1e-9, "ipopt.acceptable_tol": 1.0,
           "ipopt.acceptable_iter": 10, "ipopt.acceptable_obj_change_tol": 1e-5,
-          "ipopt.acceptable_constr_viol_tol": 1e-5,
-          # The constraints' Jacobian in one pass of the yields' own (`summed_yields`): in
-          # CasADi's default chunks of 64 directions it was assembled 7 times an iteration
-          # on 200 targets (400 variables).
-          "oracle_options": {"max_num_dir": 4096}}
+          "ipopt.acceptable_constr_viol_tol": 1e-5}
 
 
 @dataclass(frozen=True)
@@ -440,9 +436,10 @@ class _Program:
                                  eps[near] ** 2])
         weights = sparse.csr_matrix((np.concatenate(gains), (near, np.arange(len(near)))),
                                     shape=(n, len(near)))
-        yields = summed_yields(self.mission.sensor, (offset, matrix), table, weights,
-                               smoothing)
-        return yields(z)
+        # A Python callback: CasADi's expressions do not keep it alive, the program does.
+        self._summed = summed_yields(self.mission.sensor, (offset, matrix), table, weights,
+                                     smoothing)
+        return self._summed(z)
 
     def _pairs(self, a: np.ndarray, b: np.ndarray, reach: np.ndarray,
                gain: float) -> np.ndarray:

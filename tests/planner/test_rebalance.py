@@ -95,9 +95,7 @@ def _random(seed: int, sensor: Sensor) -> Mission:
 @pytest.mark.parametrize("sensor", list(Sensor))
 def test_rebalancing_never_loses_a_target_or_time(seed, sensor):
     """From a deliberately poor split (vehicle a routed to every target), every accepted move
-    keeps the plan verified and faster; every target stays on exactly one route, and the last
-    target of a's free-end route stays the last of a free-end route (a's, or c's when their
-    tails are exchanged)."""
+    keeps the plan verified and faster, and every target stays on exactly one route."""
     mission = _random(seed, sensor)
     orders = [list(range(12)), [], []]
     state, tours, result = _repaired(mission, orders)
@@ -106,7 +104,6 @@ def test_rebalancing_never_loses_a_target_or_time(seed, sensor):
     assert balanced.result.ok
     assert balanced.result.mission_time <= result.mission_time
     assert sorted(j for order in balanced.orders for j in order) == list(range(12))
-    assert 11 in (balanced.orders[0][-1:] + balanced.orders[2][-1:])
     assert (balanced.moves > 0) == (balanced.result.mission_time < result.mission_time)
     # Ended for want of a helpful move, it is what any larger budget gives (the planner's
     # memo reuses it); cut by its budget, a larger one may go further, never back.
@@ -153,9 +150,8 @@ def _crossed_stretches(free: bool) -> tuple[Mission, list[list[int]]]:
 @pytest.mark.parametrize("free", [False, True])
 def test_crossed_stretches_are_exchanged_whole(free):
     """A tail exchange (2-opt*) gives each vehicle the stretch beside its base and the plan
-    still verifies. With free ends no single move or chain pays off (each route's last
-    target stays last; measured: the test fails without exchanges); with fixed ends chains
-    get there too, in more trials."""
+    still verifies. With free ends no single move or chain pays off (measured: the test
+    fails without exchanges); with fixed ends chains get there too, in more trials."""
     mission, orders = _crossed_stretches(free)
     state, tours, result = _repaired(mission, orders)
     balanced = rebalance(mission, orders, state, tours, result, _pass(mission),
@@ -213,3 +209,22 @@ def test_a_loitered_target_moves_to_an_idle_vehicle_on_its_own_circle():
     assert balanced.orders == [[0, 1], [2]] and balanced.result.ok
     assert balanced.state.loiter_radius[2] == 3.0 and balanced.state.loiter_sweep[2] > 0
     assert balanced.result.mission_time < 0.5 * result.mission_time
+
+
+def test_a_move_the_estimate_puts_past_t_f_is_still_tried():
+    """suite f's loiters_mixed #21 as the planner routed it: drone a ends last with loitered
+    t4, 10 m from t2, the last target of drone b's route. On centre distances b has no time
+    for t4's loiter, but b's pass at t2 already collects most of it; and b has time once
+    the idle slow vehicle takes t6 (one pass straight through nearly satisfies it). The
+    chain is tried though the estimate's best chain for t4 is another one, and the plan
+    verifies about 10 % faster (48.35 -> 43.22 s at 200 iterations in the planner)."""
+    from benchmarks.regimes_suite import family_mission
+
+    mission = family_mission("loiters_mixed", 21)
+    orders = [[7, 5, 3, 4], [6, 0, 1, 2], []]
+    state, tours, result = _repaired(mission, orders)
+    balanced = rebalance(mission, orders, state, tours, result, _pass(mission),
+                         Stop(iterations=100), loiter_radius=None)
+    assert balanced.result.ok
+    assert balanced.result.mission_time < 0.95 * result.mission_time
+    assert 4 in balanced.orders[1] and 6 in balanced.orders[2]

@@ -10,14 +10,15 @@ own targets on to a third vehicle or back (a swap), if the estimate says every v
 ends earlier. Last come exchanges of stretches: the last vehicle and another swap the ends of
 their routes (2-opt*) or their beginnings, where the estimate says both then end earlier;
 that re-assigns a whole stretch of targets, which single moves reach only one target at a
-time, each of them first having to pay off alone. A loitered target moves with its loiter,
-re-sized for the taker's circle (loiters go to the vehicle that flies them fastest, which
-may be one that already ends last). A trial re-refines the tours it touches
-and verifies the whole plan (information from every vehicle counts); targets it leaves short
-are repaired as after routing (their disks shrink, a few rounds, each re-refining the tours
-that serve them). A trial is kept only when the plan verifies and its t_f falls, and then
-the vehicle that ends last is looked at again. No clock is read: the trials are a fixed
-sequence, each a checkpoint of the run's deadline.
+time, each of them first having to pay off alone. Then single moves that the estimate puts
+past t_f: it cannot see what the taker's passes near a target already collect about it. A
+loitered target moves with its loiter, re-sized for the taker's circle (loiters go to the
+vehicle that flies them fastest, which may be one that already ends last). A trial
+re-refines the tours it touches and verifies the whole plan (information from every vehicle
+counts); targets it leaves short are repaired as after routing (their disks shrink, a few
+rounds, each re-refining the tours that serve them). A trial is kept only when the plan
+verifies and its t_f falls, and then the vehicle that ends last is looked at again. No clock
+is read: the trials are a fixed sequence, each a checkpoint of the run's deadline.
 """
 
 from __future__ import annotations
@@ -45,6 +46,10 @@ _REPAIRS = 3
 # Chains tried after the single moves, the best estimates first; then exchanges of stretches.
 _CHAINS = 8
 _EXCHANGES = 4
+# Last, single moves that the estimate puts past t_f, the least estimated end first: the
+# estimate over centre distances cannot see the information a target gets from the taker's
+# passes near it (loiters_mixed #21: a loitered target 10 m from the taker's last target).
+_BEYOND = 4
 
 # One step of a move: (target, from vehicle, to vehicle, position in the new route).
 Step = tuple[int, int, int, int]
@@ -160,12 +165,14 @@ def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
     """Moves off `slowest`, estimated over centre distances: its targets by detour, largest
     first, each to the insertion that adds the least time to another vehicle that would still
     end before the current t_f; then, for the targets no vehicle has the time to take, up to
-    _CHAINS chains (the taker hands one of its targets on to a third vehicle or to `slowest`)
-    whose estimated ends are all before t_f, the earliest latest end first. A loitered
-    target's detour and insertion include its loiter, on the circle of the vehicle that
-    flies it. The last target of a free-end tour does not leave it, and a target joins a
-    free-end tour as its last only where that tour has none: a last target's disk is the
-    head-on approach radius (`use_approach_radii`), which the trial then gives it."""
+    _CHAINS chains (the taker hands one of its targets on to a third vehicle or to `slowest`;
+    the best for each taker and third vehicle) whose estimated ends are all before t_f, the
+    earliest latest end first; then the exchanges; last, up to _BEYOND of those targets each
+    to the vehicle the estimate puts least past t_f. A loitered target's detour and insertion
+    include its loiter, on the circle of the vehicle that flies it. A free end's last target
+    saves the way there when it leaves, and a target joining after it adds the way there; a
+    last target's disk is the head-on approach radius (`use_approach_radii`), which the
+    trial then gives it."""
     fleet = mission.vehicles
     times, t_f = result.path_times, result.mission_time
     route = orders[slowest]
@@ -185,19 +192,20 @@ def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
             handing[v, q] = added, at
         return handing[v, q]
 
-    singles, chained_moves = [], []
+    singles, chained_moves, beyond = [], [], []
     for i in np.argsort(detours[slowest], kind="stable")[::-1]:
-        if not np.isfinite(detours[slowest][i]):
-            continue  # a free end's last
         j = route[int(i)]
         left = float(times[slowest]) - detours[slowest][i] / fleet[slowest].speed
         best: tuple[float, int, int] | None = None
-        chained: tuple[float, list[Step]] | None = None
+        chained: list[tuple[float, list[Step]]] = []  # one per (taker, third vehicle)
+        nearest: tuple[float, int, int] | None = None  # the least estimated end, past t_f
         for v in takers:
             if v == slowest:
                 continue
             cost, at = inserted(slowest, v)
             ends = float(times[v]) + float(cost[i]) / fleet[v].speed
+            if nearest is None or ends < nearest[0]:
+                nearest = (ends, v, int(at[i]))
             if ends < t_f:
                 if best is None or ends < best[0]:
                     best = (ends, v, int(at[i]))
@@ -205,8 +213,7 @@ def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
             if not chains or not orders[v]:
                 continue
             # v has no time for j unless it hands on one of its own targets, k, to q.
-            ends_v = np.where(np.isfinite(detours[v]), ends - detours[v] / fleet[v].speed,
-                              np.inf)  # inf where k cannot leave
+            ends_v = ends - detours[v] / fleet[v].speed
             for q in takers:
                 if q == v:
                     continue
@@ -219,17 +226,21 @@ def _candidates(mission: Mission, orders: list[list[int]], state: DiskState,
                     ends_q = times[q] + cost_q / fleet[q].speed
                     worst = np.maximum(np.maximum(ends_v, ends_q), left)
                 kk = int(np.argmin(worst))
-                if worst[kk] < t_f and (chained is None or worst[kk] < chained[0]):
-                    chained = (float(worst[kk]), [(j, slowest, v, int(at[i])),
-                                                  (orders[v][kk], v, q, int(at_q[kk]))])
+                if worst[kk] < t_f:
+                    chained.append((float(worst[kk]), [(j, slowest, v, int(at[i])),
+                                                       (orders[v][kk], v, q, int(at_q[kk]))]))
         if best is not None:
             singles.append([(j, slowest, best[1], best[2])])
-        elif chained is not None:
-            chained_moves.append(chained)
+            continue
+        chained_moves += chained
+        if nearest is not None:
+            beyond.append((nearest[0], [(j, slowest, nearest[1], nearest[2])]))
     chained_moves.sort(key=lambda chain: chain[0])
+    beyond.sort(key=lambda move: move[0])
     return ([_applied(orders, steps) for steps in singles]
             + [_applied(orders, steps) for _, steps in chained_moves[:_CHAINS]]
-            + _exchanges(mission, orders, state, result, slowest))
+            + _exchanges(mission, orders, state, result, slowest)
+            + [_applied(orders, steps) for _, steps in beyond[:_BEYOND]])
 
 
 def _exchanges(mission: Mission, orders: list[list[int]], state: DiskState,
@@ -332,15 +343,14 @@ class _Route:
 
 def _detours(mission: Mission, v: int, route: list[int], state: DiskState) -> np.ndarray:
     """Metres saved by taking each target out of the route (between the centres around it,
-    and its loiter's circle); inf where it cannot leave (the last target of a free end)."""
+    and its loiter's circle; a free end's last, the way there)."""
     stops = _stops(mission, v, route)
     centres = stops[1:-1]
     saved = (np.hypot(*(stops[:-2] - centres).T) + np.hypot(*(centres - stops[2:]).T)
-             - np.hypot(*(stops[:-2] - stops[2:]).T)
-             + state.loiter_sweep[route] * state.loiter_radius[route])
+             - np.hypot(*(stops[:-2] - stops[2:]).T))
     if mission.vehicles[v].end is None and route:
-        saved[-1] = np.inf
-    return saved
+        saved[-1] = np.hypot(*(stops[-3] - centres[-1]))
+    return saved + state.loiter_sweep[route] * state.loiter_radius[route]
 
 
 def _loiter_length(mission: Mission, v: int, j: int, loiter_radius: float | None) -> float:
@@ -353,17 +363,14 @@ def _loiter_length(mission: Mission, v: int, j: int, loiter_radius: float | None
 def _insertion(mission: Mission, v: int, ring: np.ndarray, targets: list[int]
                ) -> tuple[np.ndarray, np.ndarray]:
     """For each target, the least metres it adds to vehicle v's route (stops `ring`) and the
-    position in the route where it does (never after a free end's last target; into a free
-    end's empty route, the way there)."""
+    position in the route where it does (after a free end's last target, or into its empty
+    route: the way there)."""
     centres = mission.positions[targets]
     legs = np.hypot(*(ring[1:] - ring[:-1]).T)
     into = np.hypot(*(ring[None, :-1] - centres[:, None]).transpose(2, 0, 1))
     added = into + np.hypot(*(ring[None, 1:] - centres[:, None]).transpose(2, 0, 1)) - legs
-    if mission.vehicles[v].end is None:
-        if len(ring) == 2:  # no target yet: the new one is its first and last
-            added = into
-        else:
-            added[:, -1] = np.inf  # after the last target of a free end (see `_candidates`)
+    if mission.vehicles[v].end is None:  # after a free end's last: the way there
+        added[:, -1] = into[:, -1]
     at = np.argmin(added, axis=1)
     return added[np.arange(len(targets)), at], at
 

@@ -93,7 +93,7 @@ def _trimmed(mission: Mission, orders: list[list[int]], state: DiskState, result
     collects (the sweep that collects that much less, from the circle's own integral), or
     None unless one verifies faster. Where a trial leaves targets short (the leg out of a
     tight circle starts elsewhere and collects less), their shares fall to the next of
-    TRIM_SHARES and the others keep theirs (all fall when none of them is short). Each trial
+    TRIM_SHARES and the others keep theirs (all fall when none of those can give less). Each trial
     is a checkpoint of `stop`'s deadline."""
     spare = result.collected[surplus] - mission.required[surplus]
     circles = [circle_collects(mission, state, j, state.loiter_sweep[j]) for j in surplus]
@@ -109,7 +109,9 @@ def _trimmed(mission: Mission, orders: list[list[int]], state: DiskState, result
         tours, trial_result = refine_and_verify(mission, orders, trial)
         if trial_result.ok:
             return (trial, tours, trial_result) if _faster(trial_result, result) else None
-        short = ~trial_result.satisfied[surplus]
+        # Those left short that can still give less; all, where none can (every trial then
+        # raises some level: the loop ends).
+        short = ~trial_result.satisfied[surplus] & (level < len(TRIM_SHARES))
         level[short if short.any() else slice(None)] += 1
         np.minimum(level, len(TRIM_SHARES), out=level)
     return None

@@ -72,21 +72,21 @@ _TABLE_DECADES = (-3.0, 3.0)
 # In s (t dt = ds) the integrand is smooth, and the peak of width ~1/u at the target is
 # spread over many nodes.
 _HALF_LAP_S = np.linspace(-40.0, 0.0, 3001)
+_HALF_LAP_ANGLES = math.pi * np.exp(_HALF_LAP_S)
 
 
-def _along_half_lap(u: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-    """The angles t of the nodes, and t ln(1 + (2 u sin(t/2))^-4) there (the shannon rate
-    at range 2 u k sin(t/2), times t: the integrand in s), one row per u."""
-    angle = math.pi * np.exp(_HALF_LAP_S)
-    ranges = 2.0 * np.asarray(u, dtype=float)[..., None] * np.sin(angle / 2.0)
-    return angle, angle * np.log1p(ranges ** -4.0)
+def _along_half_lap(u: np.ndarray | float) -> np.ndarray:
+    """t ln(1 + (2 u sin(t/2))^-4) at the nodes' angles t (the shannon rate at range
+    2 u k sin(t/2), times t: the integrand in s), one row per u."""
+    ranges = 2.0 * np.asarray(u, dtype=float)[..., None] * np.sin(_HALF_LAP_ANGLES / 2.0)
+    return _HALF_LAP_ANGLES * np.log1p(ranges ** -4.0)
 
 
 @lru_cache(maxsize=1)
 def _through_table() -> tuple[np.ndarray, np.ndarray]:
     """log10 u and log10 of the lap-averaged rate: (1/pi) of the half lap's integral."""
     log_u = np.linspace(*_TABLE_DECADES, 241)
-    _, integrand = _along_half_lap(10.0 ** log_u)
+    integrand = _along_half_lap(10.0 ** log_u)
     return log_u, np.log10(np.trapezoid(integrand, _HALF_LAP_S, axis=1) / math.pi)
 
 
@@ -106,13 +106,12 @@ def loiter_rate(sensor: Sensor | str, k: np.ndarray | float,
                     np.where(log_u < grid[0], -4.0 * np.log(u), inside))
 
 
-@lru_cache(maxsize=1024)
-def _half_lap(u: float) -> tuple[np.ndarray, np.ndarray]:
-    """Angles from the target over half a lap of a circle of radius u k through it, and
-    the shannon information (per unit gain, per metre of radius) collected from the target
-    up to each: a vehicle leaving the target collects the most in its first radians."""
-    angle, integrand = _along_half_lap(u)
-    return angle, cumulative_trapezoid(integrand, _HALF_LAP_S, initial=0.0)
+@lru_cache(maxsize=256)  # 24 kB each: the circles of a mission's few k and vehicles
+def _half_lap(u: float) -> np.ndarray:
+    """The shannon information (per unit gain, per metre of radius) that a circle of radius
+    u k through a target collects from it up to each of the nodes' angles: a vehicle leaving
+    the target collects the most in its first radians."""
+    return cumulative_trapezoid(_along_half_lap(u), _HALF_LAP_S, initial=0.0)
 
 
 def loiter_collected(sensor: Sensor | str, k: float, radius: float, sweep: float) -> float:
@@ -121,7 +120,7 @@ def loiter_collected(sensor: Sensor | str, k: float, radius: float, sweep: float
     lap-averaged rate (see loiter_rate), linear in the sweep."""
     if Sensor(sensor) is Sensor.LOW_SNR:
         return float(loiter_rate(sensor, k, radius)) * radius * sweep
-    angle, collected = _half_lap(radius / k)
+    angle, collected = _HALF_LAP_ANGLES, _half_lap(radius / k)
     lap = 2.0 * collected[-1]
     laps, rest = divmod(sweep, 2.0 * math.pi)
     part = (np.interp(rest, angle, collected) if rest <= math.pi else
@@ -134,7 +133,7 @@ def loiter_sweep_for(sensor: Sensor | str, k: float, radius: float, info: float)
     `info` (per unit gain) from it: the inverse of loiter_collected."""
     if Sensor(sensor) is Sensor.LOW_SNR:
         return info / (float(loiter_rate(sensor, k, radius)) * radius)
-    angle, collected = _half_lap(radius / k)
+    angle, collected = _HALF_LAP_ANGLES, _half_lap(radius / k)
     half, lap = collected[-1], 2.0 * collected[-1]
     laps, rest = divmod(max(info, 0.0) / radius, lap)
     part = (np.interp(rest, collected, angle) if rest <= half else

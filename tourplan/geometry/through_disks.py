@@ -41,40 +41,32 @@ def shortest_through_disks(start: np.ndarray, centres: np.ndarray, radii: np.nda
     e = None if end is None else (np.asarray(end, dtype=float) - start) / scale
     legs = n + (e is not None)
     nvar = 2 * n + legs  # p (x, y per point), then one length per leg
-    rows, cols, vals, rhs = [], [], [], []
-
-    def cone(row: int, t_col: int | None, t_const: float, plus: int | None,
-             minus: int | None, const: np.ndarray) -> None:
-        """Rows for (t, p_plus - p_minus + const) in the second-order cone; s = b - A x."""
-        if t_col is not None:
-            rows.append(row), cols.append(t_col), vals.append(-1.0)
-        rhs.append(t_const)
-        for axis in (0, 1):
-            if plus is not None:
-                rows.append(row + 1 + axis), cols.append(2 * plus + axis), vals.append(-1.0)
-            if minus is not None:
-                rows.append(row + 1 + axis), cols.append(2 * minus + axis), vals.append(1.0)
-            rhs.append(float(const[axis]))
-
-    row = 0
-    zero = np.zeros(2)
-    cone(row, 2 * n, 0.0, 0, None, zero)  # start (the origin here) to p_1
-    row += 3
-    for i in range(n - 1):
-        cone(row, 2 * n + 1 + i, 0.0, i + 1, i, zero)
-        row += 3
+    # One second-order cone (t, u) of three rows per leg (t its length, u = p_plus - p_minus
+    # + const) and per disk (t = r_i, u = p_i - c_i), in the form s = b - A x.
+    leg, point = np.arange(legs), np.arange(n)
+    inner = np.arange(1, legs)  # legs that leave a turning point
+    disk_rows = 3 * (legs + point)
+    rows = np.concatenate([3 * leg, *(3 * point + 1 + axis for axis in (0, 1)),
+                           *(3 * inner + 1 + axis for axis in (0, 1)),
+                           *(disk_rows + 1 + axis for axis in (0, 1))])
+    cols = np.concatenate([2 * n + leg, *(2 * point + axis for axis in (0, 1)),
+                           *(2 * (inner - 1) + axis for axis in (0, 1)),
+                           *(2 * point + axis for axis in (0, 1))])
+    vals = np.concatenate([np.full(legs + 2 * n, -1.0), np.ones(2 * len(inner)),
+                           np.full(2 * n, -1.0)])
+    rhs = np.zeros(3 * (legs + n))
+    rhs[disk_rows] = r
+    rhs[disk_rows + 1] = -c[:, 0]
+    rhs[disk_rows + 2] = -c[:, 1]
     if e is not None:
-        cone(row, 2 * n + n, 0.0, None, n - 1, e)
-        row += 3
-    for i in range(n):
-        cone(row, None, float(r[i]), i, None, -c[i])
-        row += 3
+        rhs[3 * n + 1: 3 * n + 3] = e
+    row = len(rhs)
     a_matrix = sparse.csc_matrix((vals, (rows, cols)), shape=(row, nvar))
     q = np.concatenate([np.zeros(2 * n), np.ones(legs)])
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     solver = clarabel.DefaultSolver(sparse.csc_matrix((nvar, nvar)), q, a_matrix,
-                                    np.array(rhs), [clarabel.SecondOrderConeT(3)] * (row // 3),
+                                    rhs, [clarabel.SecondOrderConeT(3)] * (row // 3),
                                     settings)
     solution = solver.solve()
     if str(solution.status) not in ("Solved", "AlmostSolved"):

@@ -45,6 +45,22 @@ def test_loiters_go_to_the_vehicle_that_flies_them_fastest():
     assert np.allclose(state.loiter_radius, 1.5) and np.allclose(state.loiter_gain, 0.1)
 
 
+def test_the_first_loiters_go_to_the_vehicle_fastest_on_its_own_circle():
+    """A wide circle's lap averages one pass per lap, but a loiter that needs little more
+    than one pass flies only its first radians: the slow wide-circle vehicle with the larger
+    gain is then the fastest, and routing sees its loiter (the lap-averaged rate said the
+    drone's, 0.66 s against 16 s; integrated along the circles, 0.64 s against 0.22 s)."""
+    k = 2.0
+    fleet = (Vehicle("a", 0, 0, 10.0, 1.0), Vehicle("wide", 150, 0, 3.0, 2.0, turn_radius=25.0))
+    info = 3.7  # beyond a pass at the drone's gain 0.1, within one at the other's 2/3
+    assert 0.1 * float(pass_through_capacity(k)) < info < 2 / 3 * float(pass_through_capacity(k))
+    mission = Mission((Target("t", 60, 40, k=k, info=info),), fleet, Sensor.SHANNON)
+    state = initial_state(mission, pass_radii(mission), 0.5)
+    assert state.loiter_sweep[0] > 0
+    assert state.loiter_radius[0] == 25.0 and state.loiter_gain[0] == pytest.approx(2 / 3)
+    assert state.loiter_sweep[0] < 0.5  # the first radians past the target
+
+
 def test_the_slow_wide_vehicle_does_not_make_the_mission_many_times_slower():
     """The anomaly of every loiter on the fleet's widest circle (6.3 x slower with a third,
     slow vehicle) is gone: its plan stays within twice the two-drone plan's t_f."""

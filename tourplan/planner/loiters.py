@@ -152,7 +152,9 @@ def loiter_seconds(mission: Mission, vehicle: Vehicle, j: int, radius: float) ->
 def initial_state(mission: Mission, pass_radii: np.ndarray,
                   loiter_radius: float | None) -> DiskState:
     """Pass radii as disks; loiters where no pass can suffice, each sized for the vehicle
-    that would fly it fastest (routing sees that loiter's length)."""
+    that would fly it fastest (routing sees that loiter's length). Every other target's
+    circle and gain, should a repair turn it into a loiter, are those of the vehicle with the
+    best lap-averaged rate (one array operation per vehicle, for missions of any size)."""
     n = len(mission.targets)
     state = DiskState(radii=pass_radii.astype(float).copy(), loiter_radius=np.zeros(n),
                       loiter_sweep=np.zeros(n), loiter_gain=np.zeros(n))
@@ -169,8 +171,17 @@ def initial_state(mission: Mission, pass_radii: np.ndarray,
         fastest[better], state.loiter_radius[better] = seconds[better], circle[better]
         state.loiter_gain[better] = v.gain
     for j in np.flatnonzero(state.radii <= 0):
-        start_loiter(mission, state, j)
+        fastest_vehicle = mission.vehicles[int(np.argmin(seconds_each(mission, j, loiter_radius)))]
+        size_loiter(mission, state, j, fastest_vehicle, loiter_radius)
     return state
+
+
+def seconds_each(mission: Mission, j: int, loiter_radius: float | None) -> list[float]:
+    """Seconds each vehicle loiters over target j, on its own circle and at its own gain
+    (integrated along the circle: `loiter_seconds`)."""
+    k = mission.targets[j].k
+    return [loiter_seconds(mission, vehicle, j, loiter_circle(vehicle, k, loiter_radius))
+            for vehicle in mission.vehicles]
 
 
 def assign_loiters(mission: Mission, orders: list[list[int]], state: DiskState,
@@ -181,9 +192,7 @@ def assign_loiters(mission: Mission, orders: list[list[int]], state: DiskState,
     centres = mission.positions
     for v, order in enumerate(orders):
         for j in [j for j in order if state.loiter_sweep[j] > 0]:
-            k = mission.targets[j].k
-            seconds = [loiter_seconds(mission, u, j, loiter_circle(u, k, loiter_radius))
-                       for u in mission.vehicles]
+            seconds = seconds_each(mission, j, loiter_radius)
             best = int(np.argmin(seconds))
             if seconds[best] >= seconds[v] * (1 - 1e-9):
                 continue

@@ -35,16 +35,6 @@ def test_iterations_alone_never_read_the_clock():
     assert calls == []
 
 
-def test_iterations_granted_and_not_run_can_be_given_back():
-    """A solver that ends before its grant refunds the rest (never below nothing used)."""
-    stop = Stop(iterations=10)
-    assert stop.grant(8) == 8
-    stop.refund(5)
-    assert stop.used == 3 and stop.grant(100) == 7
-    stop.refund(1000)
-    assert stop.used == 0
-
-
 def test_seconds_stop_at_the_clock():
     """A clocked budget stops once its seconds have passed, whatever was counted."""
     clock = FakeClock()

@@ -139,10 +139,6 @@ class Stop:
         self.used += granted
         return granted
 
-    def refund(self, unused: int) -> None:
-        """Give back iterations granted but not run (a solver that ended before its grant)."""
-        self.used -= min(max(int(unused), 0), self.used)
-
     def __call__(self) -> bool:
         """True when the loop must stop (checked once per round; a round that goes on is
         counted as one iteration)."""

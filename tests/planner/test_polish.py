@@ -92,30 +92,12 @@ def test_an_iteration_budget_gives_identical_output_twice():
 
 
 def test_iterations_spent_come_out_of_the_budget():
-    """The IPOPT iterations run are counted as used on the Stop (a solve is granted its
-    iterations and gives back what it did not run)."""
+    """The IPOPT iterations granted are counted as used on the Stop."""
     mission = _pair(Sensor.LOW_SNR)
     stop = Stop(iterations=7)
     result = polish(mission, plan(mission, time_limit=5.0, iterations=20, polish=False), stop=stop)
-    assert stop.used == result.iterations <= 7 and result.budget_limited
+    assert stop.used == 7 and result.iterations <= 7
     assert result.plan.ok
-
-
-def test_a_polish_that_ends_on_its_own_is_what_any_larger_budget_gives():
-    """Not budget-limited when every solve had its full grant: the planner then reuses it at
-    later rungs, and a search whose routes and polish cannot change ends (under a clock too)."""
-    mission = _small(3, Sensor.SHANNON)
-    before = plan(mission, iterations=20, polish=False)
-    small, enough, more = (polish(mission, before, stop=Stop(iterations=n))
-                           for n in (60, 5000, 50000))
-    clocked = polish(mission, before, stop=Stop(iterations=5000, seconds=3600.0))
-    assert small.budget_limited
-    assert not (enough.budget_limited or more.budget_limited or clocked.budget_limited)
-    assert clocked.iterations == enough.iterations
-    assert (enough.status, enough.iterations, enough.solves) == (
-        more.status, more.iterations, more.solves)
-    for a, b in zip(enough.plan.tours, more.plan.tours, strict=True):
-        np.testing.assert_array_equal(a.points, b.points)
 
 
 def test_nothing_to_move_returns_the_input():

@@ -98,7 +98,7 @@ class PolishResult:
     solves: int
     wall_s: float  # 0 under an iteration budget alone (the clock is not read)
     # Whether the budget may have ended it: False when every solve had its full
-    # _SOLVE_ITERATIONS and the clock ended none, so that any larger budget does the same.
+    # _SOLVE_ITERATIONS and no clock, so that any larger iteration budget does the same.
     budget_limited: bool = True
 
     def stats(self) -> dict:
@@ -129,9 +129,9 @@ def polish(mission: Mission, plan: Plan, *, stop: Stop, margin: float = 1e-4) ->
     before = plan.mission_time
     layouts = [_layout(mission, tour) for tour in plan.tours]
 
-    def result(best: Plan, status: str, iterations: int, solves: int,
-               limited: bool) -> PolishResult:
+    def result(best: Plan, status: str, iterations: int, solves: int) -> PolishResult:
         wall = time.perf_counter() - began if clocked else 0.0
+        limited = clocked or stop.remaining_iterations() < _SOLVE_ITERATIONS
         record = PolishResult(best, best is not plan, status, before, best.mission_time,
                               iterations, solves, wall, limited)
         if best is not plan:
@@ -143,26 +143,24 @@ def polish(mission: Mission, plan: Plan, *, stop: Stop, margin: float = 1e-4) ->
         return record
 
     if before <= 0 or not any(layout.free.any() for layout in layouts):
-        return result(plan, "nothing to move", 0, 0, False)
-    return result(*_descend(mission, plan, layouts, stop, margin))
+        return result(plan, "nothing to move", 0, 0)
+    best, status, iterations, solves = _descend(mission, plan, layouts, stop, margin)
+    return result(best, status, iterations, solves)
 
 
 def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
-             margin: float) -> tuple[Plan, str, int, int, bool]:
+             margin: float) -> tuple[Plan, str, int, int]:
     """Solves from the plan's points, each from the best verified point so far (a new trust
     region), while they gain; a solve whose paths do not verify is followed by one with
-    corrected requirements. Each solve is granted _SOLVE_ITERATIONS and gives back what
-    IPOPT did not use. Returns the best plan (the input when none verified faster), the last
-    IPOPT status, the iterations and solves spent, and whether the budget may have ended it
-    (a solve granted less than _SOLVE_ITERATIONS, or the clock): when not, any larger
-    budget gives the same."""
+    corrected requirements. Returns the best plan (the input when none verified faster), the
+    last IPOPT status, and the iterations and solves spent."""
     try:
         program = _Program(mission, plan, layouts, margin=margin, stop=stop)
     except _OutOfTime:
-        return plan, "out of time while building the program", 0, 0, True
+        return plan, "out of time while building the program", 0, 0
     except RuntimeError as error:
-        return plan, f"error: {error}", 0, 0, True
-    best, status, iterations, solves, limited = plan, "not solved", 0, 0, False
+        return plan, f"error: {error}", 0, 0
+    best, status, iterations, solves = plan, "not solved", 0, 0
     x = start = program.x0
     # The regularised model undercounts passes: where the plan is tight, start from what it
     # really collects, so that its points are (nearly) feasible in the program.
@@ -174,7 +172,6 @@ def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
     for _ in range(_SOLVES):
         allowed = stop.grant(min(_SOLVE_ITERATIONS, stop.remaining_iterations()))
         seconds = stop.remaining_seconds()
-        limited = limited or allowed < _SOLVE_ITERATIONS or seconds <= 0
         if allowed == 0 or seconds <= 0:
             break
         try:
@@ -182,10 +179,8 @@ def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
                 start, correction, overhead, max_iter=allowed,
                 max_wall_time=seconds if stop.clocked else None, stop=stop)
         except RuntimeError as error:  # IPOPT could not even start: keep what we have
-            return best, f"error: {error}", iterations, solves, True
+            return best, f"error: {error}", iterations, solves
         stop.checkpoint()  # a solve that a deadline ended is abandoned, not used
-        stop.refund(allowed - used)
-        limited = limited or "Time" in status  # IPOPT's Maximum_WallTime_Exceeded
         iterations += used
         solves += 1
         candidate = make_plan(mission, program.tours(x, plan.tours))
@@ -218,7 +213,7 @@ def _descend(mission: Mission, plan: Plan, layouts: list[_Layout], stop: Stop,
         correction[short] = np.clip(np.minimum(correction, verified_share)[short]
                                     * (1 - 10 * margin), 0.5, None)
         start = x
-    return best, status, iterations, solves, limited
+    return best, status, iterations, solves
 
 
 def _layout(mission: Mission, tour: Tour) -> _Layout:

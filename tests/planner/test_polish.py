@@ -181,6 +181,33 @@ def test_a_plan_polished_again_goes_on_from_its_last_polish(monkeypatch):
     assert second.t_f_before == routed.mission_time and second.iterations > first.iterations
 
 
+def test_a_polish_not_accepted_is_not_run_again_on_the_same_budget(monkeypatch):
+    """A polish that did not verify faster is what the same budget gives again (the plan
+    and the iterations are its only inputs): a later rung on the same budget reuses it, and
+    the search can end once the budget is the largest there is; a larger one runs anew."""
+    from tourplan.planner import pipeline
+
+    mission = _pair(Sensor.LOW_SNR)
+    routed = plan(mission, iterations=5, polish=False)
+    calls = []
+
+    def refused(mission, start, *, stop):
+        calls.append(stop.iterations)
+        return PolishResult(start, False, "Infeasible_Problem_Detected", start.mission_time,
+                            start.mission_time, 60, 3, 0.0, budget_limited=True)
+
+    monkeypatch.setattr(pipeline, "polish", refused)
+    memo = pipeline._Memo()
+    cap = pipeline.POLISH_MAX_ITERATIONS
+    for budget in (1000, cap, cap, cap):
+        pipeline._polished(mission, routed, Stop(iterations=budget), memo)
+    assert calls == [1000, cap]
+    final = memo.polishes[next(iter(memo.polishes))]
+    last_rung = cap // pipeline.POLISH_ITERATIONS_PER_ITERATION
+    assert pipeline._polish_final(final, Stop(iterations=1), last_rung)
+    assert not pipeline._polish_final(final, Stop(iterations=1), last_rung // 2)
+
+
 def test_the_watcher_keeps_the_feasible_iterate_of_least_objective():
     """IPOPT's iterates are not feasible in turn; the polish's callback keeps, of those that
     meet the floors, the one of least objective, and forgets them when a new solve begins."""

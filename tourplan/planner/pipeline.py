@@ -399,7 +399,7 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
                 yield replace(leading[0], solver=replace(leading[0].solver,
                                                          polish=polished.stats()))
         if all(lane.settled or lane.retired for lane in lanes) and (
-                not polishing or (polished is not None and not polished.budget_limited)):
+                not polishing or (polished is not None and _polish_final(polished, stop, rung))):
             return
 
 
@@ -483,6 +483,7 @@ class _Memo:
 
     variants: dict[tuple, _Variant] = field(default_factory=dict)
     polishes: dict[tuple, PolishResult] = field(default_factory=dict)
+    polish_budgets: dict[tuple, int | None] = field(default_factory=dict)  # their iterations
     rebalanced: dict[tuple, tuple[int, Rebalanced]] = field(default_factory=dict)  # trials
 
 
@@ -527,14 +528,27 @@ def _polish_stop(stop: Stop, rung: int) -> Stop:
                 deadline=stop.deadline)
 
 
+def _polish_final(polished: PolishResult, stop: Stop, rung: int) -> bool:
+    """Whether no later rung's polish of the same plan can give another result: it was not
+    cut short by its budget, or it was not accepted and ran on the largest budget there is
+    (every later rung would run the same program on the same budget again)."""
+    return not polished.budget_limited or (
+        not polished.accepted
+        and _polish_stop(stop, rung).iterations == POLISH_MAX_ITERATIONS)
+
+
 def _polished(mission: Mission, result: Plan, stop: Stop, memo: _Memo) -> PolishResult:
     """`polish`, or an earlier rung's polish of the same plan where that one is what this
-    budget would give (see `_Memo`). Where the earlier polish was cut short by its budget and
-    was accepted, this one goes on from its plan rather than from `result` again, so that a
-    plan leading for several rungs is polished further at each, not from scratch."""
+    budget would give (see `_Memo`: one not cut short by its budget, or one not accepted on
+    the same budget: loiters_mixed #0 ran the same 161 IPOPT iterations again at every rung
+    from 150 on, and its 10 s search never ended). Where the earlier polish was cut short by
+    its budget and was accepted, this one goes on from its plan rather than from `result`
+    again, so that a plan leading for several rungs is polished further at each, not from
+    scratch."""
     key = (_tours_key(result), np.asarray(result.disk_radii).tobytes())
     known = memo.polishes.get(key)
-    if known is not None and not known.budget_limited:
+    if known is not None and (not known.budget_limited or (
+            not known.accepted and memo.polish_budgets[key] == stop.iterations)):
         return known
     if known is None or not known.accepted:
         polished = polish(mission, result, stop=stop)
@@ -545,6 +559,7 @@ def _polished(mission: Mission, result: Plan, stop: Stop, memo: _Memo) -> Polish
                            solves=known.solves + further.solves,
                            wall_s=known.wall_s + further.wall_s)
     memo.polishes[key] = polished
+    memo.polish_budgets[key] = stop.iterations
     return polished
 
 

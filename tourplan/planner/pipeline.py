@@ -540,7 +540,7 @@ def _polish_final(polished: PolishResult, stop: Stop, rung: int) -> bool:
 def _polished(mission: Mission, result: Plan, stop: Stop, memo: _Memo) -> PolishResult:
     """`polish`, or an earlier rung's polish of the same plan where that one is what this
     budget would give (see `_Memo`: one not cut short by its budget, or one not accepted on
-    the same budget: loiters_mixed #0 ran the same 161 IPOPT iterations again at every rung
+    the same budget: loiters_mixed #0 ran the same 62 IPOPT iterations again at every rung
     from 200 on, and its 10 s search never ended). Where the earlier polish was cut short by
     its budget and was accepted, this one goes on from its plan rather than from `result`
     again, so that a plan leading for several rungs is polished further at each, not from

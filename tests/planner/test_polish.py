@@ -202,10 +202,10 @@ def test_a_polish_not_accepted_is_not_run_again_on_the_same_budget(monkeypatch):
     for budget in (1000, cap, cap, cap):
         pipeline._polished(mission, routed, Stop(iterations=budget), memo)
     assert calls == [1000, cap]
-    final = memo.polishes[next(iter(memo.polishes))]
-    last_rung = cap // pipeline.POLISH_ITERATIONS_PER_ITERATION
-    assert pipeline._polish_final(final, Stop(iterations=1), last_rung)
-    assert not pipeline._polish_final(final, Stop(iterations=1), last_rung // 2)
+    budget, final = memo.polishes[next(iter(memo.polishes))]
+    assert budget == cap
+    assert pipeline._polish_final(final, cap)
+    assert not pipeline._polish_final(final, cap // 2)
 
 
 def test_the_watcher_keeps_the_feasible_iterate_of_least_objective():

@@ -391,7 +391,8 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
         polished = None
         if polishing and rung >= POLISH_FROM_RUNG:
             callbacks.on_phase(f"{_iterations(rung)}: polishing on the information yields")
-            polished = _polished(mission, leading[0], _polish_stop(stop, rung), memo)
+            polish_stop = _polish_stop(stop, rung)
+            polished = _polished(mission, leading[0], polish_stop, memo)
             if polished.accepted and _within_range(polished.plan.tours):
                 yield replace(polished.plan, solver=replace(
                     leading[0].solver, stage="polish", polish=polished.stats()))
@@ -399,7 +400,8 @@ def _trajectory(mission: Mission, params: PlannerParams, callbacks: PlanCallback
                 yield replace(leading[0], solver=replace(leading[0].solver,
                                                          polish=polished.stats()))
         if all(lane.settled or lane.retired for lane in lanes) and (
-                not polishing or (polished is not None and _polish_final(polished, stop, rung))):
+                not polishing or (polished is not None
+                                  and _polish_final(polished, polish_stop.iterations))):
             return
 
 
@@ -482,8 +484,8 @@ class _Memo:
     budget did not cut short (`budget_limited`) is what any larger one gives."""
 
     variants: dict[tuple, _Variant] = field(default_factory=dict)
-    polishes: dict[tuple, PolishResult] = field(default_factory=dict)
-    polish_budgets: dict[tuple, int | None] = field(default_factory=dict)  # their iterations
+    polishes: dict[tuple, tuple[int | None, PolishResult]] = field(
+        default_factory=dict)  # (its iterations, the polish)
     rebalanced: dict[tuple, tuple[int, Rebalanced]] = field(default_factory=dict)  # trials
 
 
@@ -528,13 +530,12 @@ def _polish_stop(stop: Stop, rung: int) -> Stop:
                 deadline=stop.deadline)
 
 
-def _polish_final(polished: PolishResult, stop: Stop, rung: int) -> bool:
+def _polish_final(polished: PolishResult, iterations: int | None) -> bool:
     """Whether no later rung's polish of the same plan can give another result: it was not
-    cut short by its budget, or it was not accepted and ran on the largest budget there is
-    (every later rung would run the same program on the same budget again)."""
+    cut short by its budget, or it was not accepted and ran on the largest budget there is,
+    `iterations` (every later rung would run the same program on the same budget again)."""
     return not polished.budget_limited or (
-        not polished.accepted
-        and _polish_stop(stop, rung).iterations == POLISH_MAX_ITERATIONS)
+        not polished.accepted and iterations == POLISH_MAX_ITERATIONS)
 
 
 def _polished(mission: Mission, result: Plan, stop: Stop, memo: _Memo) -> PolishResult:
@@ -546,9 +547,9 @@ def _polished(mission: Mission, result: Plan, stop: Stop, memo: _Memo) -> Polish
     again, so that a plan leading for several rungs is polished further at each, not from
     scratch."""
     key = (_tours_key(result), np.asarray(result.disk_radii).tobytes())
-    known = memo.polishes.get(key)
+    budget, known = memo.polishes.get(key, (None, None))
     if known is not None and (not known.budget_limited or (
-            not known.accepted and memo.polish_budgets[key] == stop.iterations)):
+            not known.accepted and budget == stop.iterations)):
         return known
     if known is None or not known.accepted:
         polished = polish(mission, result, stop=stop)
@@ -558,8 +559,7 @@ def _polished(mission: Mission, result: Plan, stop: Stop, memo: _Memo) -> Polish
                            iterations=known.iterations + further.iterations,
                            solves=known.solves + further.solves,
                            wall_s=known.wall_s + further.wall_s)
-    memo.polishes[key] = polished
-    memo.polish_budgets[key] = stop.iterations
+    memo.polishes[key] = (stop.iterations, polished)
     return polished
 
 
